@@ -1,0 +1,194 @@
+"""The memory records of the RayCore 1000 (HARDWARE.md section 4), declared once.
+
+A record is a bit stream over little-endian DWORDs: stream bit b is bit (b mod 32) of DWORD
+b // 32, and a field of ``width`` bits at stream bit ``bit`` may straddle two DWORDs. The
+vendor packs its consecutive 24-bit fields this way. ``Record.pack`` and ``Record.unpack``
+work on whole numpy arrays of records: (N, dwords) uint32.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field as dc_field
+from typing import Mapping
+
+import numpy as np
+
+from .numformats import f24_decode_array, f24_encode_array
+
+U, F24 = "u", "f24"
+
+
+@dataclass(frozen=True)
+class RField:
+    """A field of a record: stream bit offset, width and type (``u`` or ``f24``)."""
+
+    name: str
+    bit: int
+    width: int
+    kind: str = U
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class Record:
+    """A memory record layout of ``size`` bytes."""
+
+    name: str
+    size: int
+    fields: tuple[RField, ...]
+    constant: Mapping[str, int] = dc_field(default_factory=dict)
+    doc: str = ""
+
+    def __post_init__(self) -> None:
+        used = 0
+        for f in self.fields:
+            m = ((1 << f.width) - 1) << f.bit
+            if used & m or f.bit + f.width > 8 * self.size:
+                raise ValueError(f"{self.name}.{f.name}: overlaps or runs past the record")
+            used |= m
+
+    @property
+    def dwords(self) -> int:
+        return self.size // 4
+
+    def field(self, name: str) -> RField:
+        for f in self.fields:
+            if f.name == name:
+                return f
+        raise KeyError(f"{self.name} has no field {name!r}; fields: "
+                       f"{', '.join(f.name for f in self.fields)}")
+
+    def pack(self, n: int | None = None, **values) -> np.ndarray:
+        """Records as an (N, dwords) uint32 array. Unnamed fields are 0 (or their constant).
+
+        f24 fields take floats (encoded with the hardware's truncation) unless the argument
+        is an unsigned integer array, which is taken as raw f24 words.
+        """
+        if n is None:
+            n = max((np.size(v) for v in values.values()), default=1)
+        words = np.zeros((n, self.dwords), dtype=np.uint64)
+        merged = dict(self.constant)
+        merged.update(values)
+        for name, value in merged.items():
+            f = self.field(name)
+            v = np.broadcast_to(np.asarray(value), (n,))
+            if f.kind == F24 and v.dtype.kind == "f":
+                raw = f24_encode_array(v).astype(np.uint64)
+            else:
+                if v.dtype.kind == "f" or (v.dtype.kind == "i" and np.any(v < 0)):
+                    raise ValueError(f"{self.name}.{name}: unsigned integers expected, got {v.dtype}")
+                raw = v.astype(np.uint64)
+                if np.any(raw >> np.uint64(f.width)):
+                    bad = int(raw[(raw >> np.uint64(f.width)) != 0][0])
+                    raise ValueError(f"{self.name}.{name} = {bad}: does not fit in {f.width} bits")
+            word, shift = divmod(f.bit, 32)
+            words[:, word] |= (raw << np.uint64(shift)) & np.uint64(0xFFFFFFFF)
+            if shift + f.width > 32:
+                words[:, word + 1] |= raw >> np.uint64(32 - shift)
+        return words.astype(np.uint32)
+
+    def raw(self, words: np.ndarray, name: str) -> np.ndarray:
+        """Raw bits of one field of every record in ``words`` ((N, dwords) or flat)."""
+        w = np.asarray(words, dtype=np.uint32).reshape(-1, self.dwords).astype(np.uint64)
+        f = self.field(name)
+        word, shift = divmod(f.bit, 32)
+        v = w[:, word] >> np.uint64(shift)
+        if shift + f.width > 32:
+            v |= w[:, word + 1] << np.uint64(32 - shift)
+        return (v & np.uint64((1 << f.width) - 1)).astype(np.uint32)
+
+    def unpack(self, words: np.ndarray) -> dict[str, np.ndarray]:
+        """Every field of every record: f24 fields as float32, the others as uint32."""
+        out = {}
+        for f in self.fields:
+            r = self.raw(words, f.name)
+            out[f.name] = f24_decode_array(r) if f.kind == F24 else r
+        return out
+
+
+def _seq24(names, start=0, kind=F24):
+    return tuple(RField(n, start + 24 * i, 24, kind) for i, n in enumerate(names))
+
+
+KD_NODE = Record("kd_node", 8, (
+    RField("number", 0, 24, U, "inner: split position (f24 bits); leaf: primitive count"),
+    RField("index", 24, 24, U, "inner: right child node index; leaf: first list index"),
+    RField("axis", 48, 3, U, "0 x, 1 y, 2 z, 3 leaf"),
+), doc="kd-tree node; the left child of an inner node is the next node")
+
+AXIS_LEAF = 3
+
+LIST_ENTRY = Record("list_entry", 4, (RField("primitive", 0, 32, U, "absolute primitive index"),),
+                    doc="leaf list entry")
+
+PRIM_TYPE_TRIANGLE, PRIM_TYPE_GROUP = 0, 1
+
+_PRIM_FLAGS = (
+    RField("mat_index", 224, 12, U, "material name"),
+    RField("axis", 236, 2, U, "projection axis k"),
+    RField("transmittance_shadow", 238, 1),
+    RField("texture_only", 239, 1),
+    RField("texture_alpha_shadow", 240, 1),
+    RField("type", 241, 2, U, "0 triangle, 1 group box"),
+)
+
+TRIANGLE = Record("triangle", 32, (
+    *_seq24(("bd", "cd", "bnu", "bnv", "cnu", "cnv", "nd", "nu", "nv")),
+    *_PRIM_FLAGS,
+), doc="Wald triangle record (ALGORITHMS.md section 3)")
+
+GROUP_BOX = Record("group_box", 32, (
+    RField("max_z", 0, 24, F24), RField("max_y", 24, 24, F24), RField("min_z", 48, 24, F24),
+    RField("root", 120, 24, U, "root node index of the group's tree"),
+    RField("min_y", 144, 24, F24), RField("min_x", 168, 24, F24), RField("max_x", 192, 24, F24),
+    RField("type", 241, 2, U),
+), constant={"type": PRIM_TYPE_GROUP}, doc="top-level group box, in a primitive slot")
+
+PRIMITIVE_INFO = Record("primitive_info", 64, (
+    *_seq24(("n0_x", "n0_y", "n0_z", "n1_x", "n1_y", "n1_z", "n2_x", "n2_y", "n2_z",
+             "u0", "v0", "u1", "v1", "u2", "v2", "base_lod")),
+    RField("mat_index", 384, 12, U),
+    RField("transmittance_shadow", 398, 1),
+    RField("texture_only", 399, 1),
+    RField("texture_alpha_shadow", 400, 1),
+), doc="per-primitive normals (or T, B, N for normal maps), texture coordinates, LOD base")
+
+TRANSMIT = Record("transmit", 8, (
+    RField("r", 0, 16, U, "f16"), RField("g", 16, 16, U, "f16"), RField("b", 32, 16, U, "f16"),
+    RField("a", 48, 16, U, "unused, 0"),
+), doc="shadow transmittance per material (index = material name)")
+
+RECORDS: tuple[Record, ...] = (KD_NODE, LIST_ENTRY, TRIANGLE, GROUP_BOX, PRIMITIVE_INFO, TRANSMIT)
+MATERIAL_COUNT = 512
+
+FRAMEBUFFER_PACKING = {
+    0: (0, 8, 16, 24),   # ABGR: R bits 7:0, G 15:8, B 23:16, A 31:24
+    1: (8, 16, 24, 0),   # BGRA
+    2: (16, 8, 0, 24),   # ARGB
+    3: (24, 16, 8, 0),   # RGBA
+}
+"""OPTION.rgba_mode -> bit position of (R, G, B, A) in a framebuffer word (HARDWARE.md 7)."""
+
+TEXEL_SHIFT = (24, 16, 8, 0)
+"""Bit positions of R, G, B, A in a texel word (HARDWARE.md 6.2)."""
+
+TEXTURE_ALIGN = 0x2000
+TEXTURE_ADDRESS_UNIT = 0x1000
+MIN_TEXTURE_LOG, MAX_TEXTURE_LOG = 4, 10
+MEMORY_BURST = 64
+
+
+def texel_index(x: np.ndarray, y: np.ndarray, width: int) -> np.ndarray:
+    """DWORD index of texel (x, y) inside a level of ``width``: 8x8 tiles of 4x4 quads."""
+    x = np.asarray(x, dtype=np.int64)
+    y = np.asarray(y, dtype=np.int64)
+    return ((y & ~7) * width + (x & ~7) * 8 + (y & 4) * 8 + (x & 4) * 4 + (y & 3) * 4 + (x & 3))
+
+
+def mip_level_offset(level: int, log_w: int, log_h: int) -> int:
+    """DWORD offset of mip ``level`` inside a texture of 2^log_w x 2^log_h texels."""
+    return ((4 ** level - 1) // 3) << (log_w + log_h + 2 - 2 * level)
+
+
+def mip_level_count(log_w: int, log_h: int) -> int:
+    """Levels of a generated mip chain: down to the level whose smaller side is 8."""
+    return min(log_w, log_h) - 2

@@ -1,0 +1,1 @@
+"""Transports by URL scheme (DESIGN.md section 2)."""

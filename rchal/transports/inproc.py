@@ -1,0 +1,53 @@
+"""``inproc://``: the device model in this process, reached by direct calls.
+
+rchal may not import the device model (layers import downward only), so the model is found
+through the ``rcsdk.devices`` entry point group, as Mesa finds a driver by name: the
+``rcdevice_sim`` package registers its factory there in pyproject.toml. Memory writes hand the
+caller's array to the device, which copies it once into device memory; reads return a view.
+"""
+from __future__ import annotations
+
+from importlib.metadata import entry_points
+
+import numpy as np
+
+from ..transport import DeviceModel, ProgressCallback, Transport, TransportError
+
+ENTRY_POINT_GROUP = "rcsdk.devices"
+
+
+def load_device_factory(name: str = "inproc"):
+    """The factory registered under ``name`` in the ``rcsdk.devices`` entry point group."""
+    found = [ep for ep in entry_points(group=ENTRY_POINT_GROUP) if ep.name == name]
+    if not found:
+        raise TransportError(f"no device model registered as {name!r} in entry point group "
+                             f"{ENTRY_POINT_GROUP!r}; is the rcsdk package installed (pip install -e .)?")
+    return found[0].load()
+
+
+class InprocTransport(Transport):
+    """Direct calls into a device object in this process."""
+
+    def __init__(self, device: DeviceModel | None = None, **options) -> None:
+        self.device = device if device is not None else load_device_factory()(**options)
+        self.url = "inproc://"
+
+    def read_regs(self, addr: int, count: int) -> np.ndarray:
+        return self.device.reg_read(addr, count)
+
+    def write_regs(self, addr: int, words: np.ndarray) -> None:
+        self.device.reg_write(addr, np.asarray(words, dtype=np.uint32))
+
+    def read_mem(self, addr: int, nbytes: int, progress: ProgressCallback | None = None) -> np.ndarray:
+        out = self.device.mem_read(addr, nbytes)
+        if progress:
+            progress(nbytes, nbytes)
+        return out
+
+    def write_mem(self, addr: int, data: np.ndarray, progress: ProgressCallback | None = None) -> None:
+        self.device.mem_write(addr, data)
+        if progress:
+            progress(len(data), len(data))
+
+    def mem_size(self) -> int:
+        return self.device.mem_size()
