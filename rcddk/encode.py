@@ -1,0 +1,178 @@
+"""Encoders: host descriptions into the hardware's records and register blocks.
+
+Triangles become Wald records (ALGORITHMS.md 3, computed in float64, stored as f24) and
+primitive info records; materials, lights and the camera become register blocks
+(HARDWARE.md 2). Every layout comes from ``rchal.spec``; nothing here spells a bit offset.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rchal.spec.numformats import f16_encode_array
+from rchal.spec.records import PRIMITIVE_INFO, TRANSMIT, TRIANGLE
+from rchal.spec.registers import LIGHT, MATERIAL, OPTION
+from .scene import DIRECTIONAL, SPOT, Camera, Light, Material, TriangleSet
+
+DEGENERATE = 10000.0
+
+
+def wald_coefficients(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(N, 9) float64 bd cd bnu bnv cnu cnv nd nu nv and (N,) projection axes k."""
+    v = np.asarray(vertices, dtype=np.float64)
+    v0, v1, v2 = v[:, 0], v[:, 1], v[:, 2]
+    b = v2 - v0
+    c = v1 - v0
+    n = np.cross(b, c)
+    an = np.abs(n)
+    k = np.where((an[:, 0] > an[:, 1]) & (an[:, 0] > an[:, 2]), 0,
+                 np.where(an[:, 1] > an[:, 2], 1, 2))
+    u = (k + 1) % 3
+    w = (k + 2) % 3
+    idx = np.arange(len(v))
+    nk = n[idx, k]
+    ok = nk != 0
+    inv = np.zeros_like(nk)
+    inv[ok] = np.float32(1.0) / nk[ok].astype(np.float32)
+    inv = inv.astype(np.float32).astype(np.float64)
+    nu = n[idx, u] * inv
+    nv = n[idx, w] * inv
+    nd = v0[idx, u] * nu + v0[idx, w] * nv + v0[idx, k]
+    bnu = -b[idx, w] * inv
+    bnv = b[idx, u] * inv
+    bd = -(v0[idx, u] * bnu + v0[idx, w] * bnv)
+    cnu = c[idx, w] * inv
+    cnv = -c[idx, u] * inv
+    cd = -(v0[idx, w] * cnv + v0[idx, u] * cnu)
+    coef = np.stack([bd, cd, bnu, bnv, cnu, cnv, nd, nu, nv], axis=1)
+    coef[~ok] = 0.0
+    coef[~ok, 0] = coef[~ok, 1] = coef[~ok, 6] = DEGENERATE
+    return coef, k.astype(np.uint32)
+
+
+def triangle_records(tris: TriangleSet) -> np.ndarray:
+    """(N, 8) uint32 triangle records."""
+    coef, k = wald_coefficients(tris.vertices)
+    names = ("bd", "cd", "bnu", "bnv", "cnu", "cnv", "nd", "nu", "nv")
+    f = tris.flags
+    return TRIANGLE.pack(len(tris), **{nm: coef[:, i].astype(np.float32) for i, nm in enumerate(names)},
+                         mat_index=tris.material, axis=k,
+                         transmittance_shadow=f & 1, texture_only=(f >> 1) & 1,
+                         texture_alpha_shadow=(f >> 2) & 1)
+
+
+def primitive_info_records(tris: TriangleSet) -> np.ndarray:
+    """(N, 16) uint32 primitive info records."""
+    n, uv, f = tris.normals, tris.uvs, tris.flags
+    vals = {f"n{i}_{c}": n[:, i, j] for i in range(3) for j, c in enumerate("xyz")}
+    vals.update({f"{c}{i}": uv[:, i, j] for i in range(3) for j, c in enumerate("uv")})
+    return PRIMITIVE_INFO.pack(len(tris), **vals, base_lod=tris.base_lod, mat_index=tris.material,
+                               transmittance_shadow=f & 1, texture_only=(f >> 1) & 1,
+                               texture_alpha_shadow=(f >> 2) & 1)
+
+
+def transmit_values(m: Material) -> np.ndarray:
+    """Shadow transmittance per channel (HARDWARE 4.6): t for grey, t^(5 - 4 d) otherwise."""
+    t = float(m.transmittance)
+    d = np.asarray(m.diffuse, dtype=np.float64)
+    if t <= 0:
+        return np.zeros(3)
+    if d[0] == d[1] == d[2]:
+        return np.full(3, t)
+    return t ** (5.0 - 4.0 * d)
+
+
+def transmit_records(materials: dict[int, Material]) -> np.ndarray:
+    """(512, 2) uint32 transmit records; names absent from ``materials`` are opaque."""
+    vals = np.zeros((512, 3))
+    for i, m in materials.items():
+        vals[i] = transmit_values(m)
+    h = f16_encode_array(vals).astype(np.uint32)
+    return TRANSMIT.pack(512, r=h[:, 0], g=h[:, 1], b=h[:, 2])
+
+
+def material_block(m: Material) -> np.ndarray:
+    eta = float(m.refraction_index)
+    vals = {f"{p}_{c}": getattr(m, p)[i] for p in ("ambient", "diffuse", "specular")
+            for i, c in enumerate("rgb")}
+    vals.update(specular_level=m.specular_level, specular_exponent=m.shininess,
+                reflectance=m.reflectance, transmittance=m.transmittance,
+                refraction_index=0.0 if eta == 0 else 1.0 / eta)
+    words = MATERIAL.pack(vals)
+    words[MATERIAL.field("texture_enable").word] = m.texture
+    words[MATERIAL.field("normal_enable").word] = m.normal_map
+    return words
+
+
+def _cos_cone(deg: float) -> float:
+    return -1.0 if deg >= 180.0 else math.cos(math.radians(deg))
+
+
+def light_block(light: Light) -> np.ndarray:
+    vals = {}
+    for p in ("position", "direction"):
+        vals.update({f"{p}_{c}": getattr(light, p)[i] for i, c in enumerate("xyz")})
+    for p in ("ambient", "diffuse", "specular"):
+        vals.update({f"{p}_{c}": getattr(light, p)[i] for i, c in enumerate("rgb")})
+    if light.type == SPOT:
+        vals.update(cos_in=_cos_cone(light.inner_cone), cos_out=_cos_cone(light.outer_cone),
+                    falloff=light.falloff)
+    if light.attenuation is not None:
+        w = light.attenuation
+        vals.update(atten_w0=w[0], atten_w1=w[1], atten_w2=w[2], atten_enable=1,
+                    atten_start=light.atten_start, atten_end=light.atten_end)
+    vals["type"] = light.type
+    if light.type == DIRECTIONAL:
+        d = np.asarray(light.position[:3], dtype=np.float64)
+        ln = np.linalg.norm(d)
+        # GL: a w = 0 position is the direction *towards* the light; the hardware wants the
+        # direction the light travels, and a reference point behind the whole scene.
+        dirn = -d / ln if ln > 0 else np.zeros(3)
+        vals.update({f"direction_{c}": dirn[i] for i, c in enumerate("xyz")})
+        vals.update({f"position_{c}": d[i] / ln * 1e6 if ln > 0 else 0.0 for i, c in enumerate("xyz")})
+    return LIGHT.pack(vals)
+
+
+def camera_basis(cam: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Orthonormal (right, up, backward) as gluLookAt makes them."""
+    eye = np.asarray(cam.eye, dtype=np.float64)
+    back = eye - np.asarray(cam.center, dtype=np.float64)
+    nb = np.linalg.norm(back)
+    if nb == 0:
+        raise ValueError(f"camera eye {cam.eye} equals center {cam.center}: no view direction")
+    back /= nb
+    right = np.cross(np.asarray(cam.up, dtype=np.float64), back)
+    nr = np.linalg.norm(right)
+    if nr == 0:
+        raise ValueError(f"camera up {cam.up} is parallel to the view direction")
+    right /= nr
+    up = np.cross(back, right)
+    return right, up, back
+
+
+def camera_option_values(cam: Camera) -> dict[str, float]:
+    """OPTION camera fields; basis1 = -up so that row 0 is the top of the image."""
+    right, up, back = camera_basis(cam)
+    vals = {f"eye_{c}": cam.eye[i] for i, c in enumerate("xyz")}
+    for name, vec in (("basis0", right), ("basis1", -up), ("basis2", back)):
+        vals.update({f"{name}_{c}": vec[i] for i, c in enumerate("xyz")})
+    vals["distance"] = cam.near
+    return vals
+
+
+def pixel_geometry(cam: Camera, width: int, height: int) -> dict[str, float]:
+    """CONTROL pixel size and start so that rays pass through pixel centres."""
+    psx = cam.view_width / width
+    psy = cam.view_height / height
+    return dict(pixel_size_x=psx, pixel_size_y=psy,
+                start_x=-cam.view_width / 2 + psx / 2, start_y=-cam.view_height / 2 + psy / 2)
+
+
+def option_words(cam: Camera, opts, light_count: int) -> np.ndarray:
+    vals = camera_option_values(cam)
+    vals.update(shadow=int(opts.shadow), color_shadow=int(opts.color_shadow), lod=int(opts.lod),
+                normal_map=1, light_number=light_count,
+                ray_bounce=max(0, min(14, int(opts.ray_bounce))),
+                threshold_weight=opts.threshold_weight)
+    return OPTION.pack(vals)

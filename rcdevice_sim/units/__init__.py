@@ -1,0 +1,1 @@
+"""The pipeline units of the device model, one module each."""

@@ -1,0 +1,118 @@
+"""Shading unit: the per-light ambient, diffuse and specular terms of a hit.
+
+Models: ALGORITHMS.md 6.1 (interpolated normal, flipped to face the ray), 6.3 light factors
+(spot cone with falloff, distance attenuation between start and end), 6.4 the per-light
+terms with the extra n.l on specular, 6.5 accumulation of sum(A + D) and sum(S).
+Does not model here: shadow rays (the caller passes the transmittance), textures, normal
+maps, secondary rays -- those live in their own units.
+Choices: the light's shadow-ray direction is d = position - P for point and spot lights and
+-direction for directional lights, as 6.2 states.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# light record columns (decoded from LIGHT registers)
+L_POS, L_DIR, L_COS_IN, L_COS_OUT, L_FALLOFF = 0, 3, 6, 7, 8
+L_AMB, L_DIFF, L_SPEC = 9, 12, 15
+L_ATT_START, L_ATT_END, L_ATT_W = 18, 19, 20
+L_TYPE, L_ATT_ON = 23, 24
+LIGHT_COLS = 25
+TYPE_POINT, TYPE_DIRECTIONAL, TYPE_SPOT = 0, 1, 2
+
+# material record columns (decoded from MATERIAL registers)
+M_AMB, M_DIFF, M_SPEC, M_LEVEL, M_EXP, M_REFL, M_TRANS, M_RIDX = 0, 3, 6, 9, 10, 11, 12, 13
+MAT_COLS = 14
+
+
+@njit(cache=True, inline="always")
+def shading_normal(info_n, beta, gamma, d, out):
+    """Interpolated unit normal facing the ray; returns True when it was flipped."""
+    b = max(beta, 0.0)
+    g = max(gamma, 0.0)
+    for i in range(3):
+        out[i] = info_n[i] + b * (info_n[3 + i] - info_n[i]) + g * (info_n[6 + i] - info_n[i])
+    n = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
+    if n > 0:
+        for i in range(3):
+            out[i] /= n
+    if out[0] * d[0] + out[1] * d[1] + out[2] * d[2] > 0:
+        for i in range(3):
+            out[i] = -out[i]
+        return True
+    return False
+
+
+@njit(cache=True, inline="always")
+def light_vector(light, p, out):
+    """Unnormalised direction towards the light and its length (t_max of the shadow ray)."""
+    if light[L_TYPE] == TYPE_DIRECTIONAL:
+        length = 0.0
+        for i in range(3):
+            out[i] = -light[L_DIR + i]
+            length += light[L_DIR + i] * (p[i] - light[L_POS + i])
+        return length
+    for i in range(3):
+        out[i] = light[L_POS + i] - p[i]
+    return np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
+
+
+@njit(cache=True, inline="always")
+def spot_factor(light, lhat):
+    """(factor, inside the outer cone) of a spot light for the unit vector towards it."""
+    c = -(light[L_DIR] * lhat[0] + light[L_DIR + 1] * lhat[1] + light[L_DIR + 2] * lhat[2])
+    cin = light[L_COS_IN]
+    cout = light[L_COS_OUT]
+    if c < cout:
+        return 0.0, False
+    if c > cin or cin == cout:
+        return 1.0, True
+    base = (c - cout) / (cin - cout)
+    if base <= 0:
+        return 0.0, True
+    return base ** light[L_FALLOFF], True
+
+
+@njit(cache=True, inline="always")
+def distance_attenuation(light, dist):
+    if light[L_ATT_ON] == 0:
+        return 1.0
+    if dist <= light[L_ATT_START]:
+        return 1.0
+    if dist > light[L_ATT_END]:
+        return 0.0
+    den = light[L_ATT_W] + light[L_ATT_W + 1] * dist + light[L_ATT_W + 2] * dist * dist
+    if den <= 0:
+        return 0.0
+    return 1.0 / den
+
+
+@njit(cache=True, inline="always")
+def light_terms(mat, amb, diff, light, n, lhat, d, tau, factor, ad, s):
+    """Add the ambient + diffuse (into ``ad``) and specular (into ``s``) terms of one light.
+
+    ``amb`` and ``diff`` are the surface colours (material or texel); ``tau`` the shadow
+    transmittance (3,), ``factor`` the attenuation times spot factor.
+    """
+    for c in range(3):
+        a = amb[c] * light[L_AMB + c]
+        if a > 0:
+            ad[c] += a
+    ndl = n[0] * lhat[0] + n[1] * lhat[1] + n[2] * lhat[2]
+    if ndl <= 0:
+        return
+    for c in range(3):
+        ad[c] += diff[c] * light[L_DIFF + c] * tau[c] * ndl * factor
+    level = mat[M_LEVEL]
+    if level <= 0:
+        return
+    rv = 0.0
+    for i in range(3):
+        r = 2.0 * ndl * n[i] - lhat[i]
+        rv += r * -d[i]
+    if rv <= 0:
+        return
+    p = rv ** mat[M_EXP]
+    for c in range(3):
+        s[c] += ndl * level * factor * mat[M_SPEC + c] * light[L_SPEC + c] * tau[c] * p
