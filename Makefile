@@ -1,11 +1,13 @@
 # The two commands a new user types: `make demo` and `make test`.
+# Each creates .venv with the machine's python3 and installs the project when needed.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+ORACLE_STAMP := $(VENV)/.oracle-deps
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
 
-.PHONY: demo test venv clean
+.PHONY: demo test venv oracle-deps golden clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -15,10 +17,17 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+# Mesa's OpenGL ES 1.1 (the geometry oracle of the tests): Debian packages, as root.
+$(ORACLE_STAMP): scripts/install_oracle_deps.sh | $(STAMP)
+	bash scripts/install_oracle_deps.sh
+	touch $(ORACLE_STAMP)
+
+oracle-deps: $(ORACLE_STAMP)
+
 demo: $(STAMP)
 	$(PY) -m examples.demo
 
-test: $(STAMP)
+test: $(STAMP) $(ORACLE_STAMP)
 	$(PY) -m pytest
 
 clean:
