@@ -1,6 +1,6 @@
 """RC_* constants with the vendor's names and values (generated from spec/CONSTANTS.md).
 
-Regenerate with ``python -m rcapi.gen_constants PATH/TO/CONSTANTS.md`` when the fact sheet changes.
+Checked against the fact sheet by tests/rchal/test_spec_docs.py.
 """
 
 
