@@ -1,0 +1,66 @@
+"""The protocol's numbers and the payload layouts of INFO and WAIT_IRQ, shared by both ends.
+
+The frame layout is in ``codec``; the reasons for these values are in docs/link-protocol.md.
+"""
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+from .codec import MIN_PAYLOAD, OVERHEAD
+
+DEVICE_MAX_PAYLOAD = 16384
+"""Payload a device announces by default."""
+HOST_MAX_PAYLOAD = 16384
+"""Payload a host accepts by default; the link uses the smaller of the two."""
+WIRE_BUDGET = 0.05
+"""Seconds one frame may take on the wire; caps the payload on slow serial links."""
+
+REPLY_TIMEOUT = 0.3
+"""Seconds the host waits for the first answer (or keepalive) to one transmission."""
+RETRIES = 4
+"""Retransmissions after a timeout or a damaged answer, before LinkTimeout."""
+KEEPALIVE_INTERVAL = 0.1
+"""Seconds between BUSY frames the device sends while a request is in progress."""
+BUSY_RETRY_DELAY = 0.05
+"""Seconds the host waits before resending a request the device NACKed as BUSY."""
+
+INFO_FORMAT = struct.Struct("<IIQI")
+"""INFO answer: protocol version, max payload, memory bytes, keepalive ms; then a UTF-8 name."""
+WAIT_REQUEST = struct.Struct("<III")
+"""WAIT_IRQ request payload: mask, value, device-side timeout in ms."""
+WAIT_ANSWER = struct.Struct("<II")
+"""WAIT_IRQ answer payload (ACK or NACK WAIT_TIMEOUT): last register word, ms waited."""
+
+
+@dataclass(frozen=True)
+class LinkInfo:
+    """What a device announces in its INFO answer."""
+
+    version: int
+    max_payload: int
+    mem_size: int
+    keepalive_interval: float
+    name: str
+
+    def pack(self) -> bytes:
+        return INFO_FORMAT.pack(self.version, self.max_payload, self.mem_size,
+                                round(self.keepalive_interval * 1000)) + self.name.encode()
+
+    @classmethod
+    def unpack(cls, payload: bytes) -> "LinkInfo":
+        if len(payload) < INFO_FORMAT.size:
+            raise ValueError(f"INFO answer of {len(payload)} bytes: expected at least {INFO_FORMAT.size}")
+        version, max_payload, mem_size, keepalive_ms = INFO_FORMAT.unpack_from(payload)
+        name = payload[INFO_FORMAT.size:].decode("utf-8", errors="replace")
+        return cls(version, max_payload, mem_size, keepalive_ms / 1000, name)
+
+
+def negotiated_payload(host_max: int, device_max: int, byte_time: float) -> int:
+    """The payload both ends accept, capped so one frame crosses in WIRE_BUDGET seconds,
+    in whole register words and never below MIN_PAYLOAD."""
+    limit = min(host_max, device_max)
+    if byte_time > 0:
+        limit = min(limit, int(WIRE_BUDGET / byte_time) - OVERHEAD)
+    return max(MIN_PAYLOAD, limit // 64 * 64)
+

@@ -1,0 +1,180 @@
+"""ByteStream carriers: pyserial ports (serial and ``socket://`` URLs), plain sockets, and an
+in-memory pipe pair for tests.
+
+The pyserial wrapper covers the host side of ``serial://PATH?baud=N`` and
+``socket://HOST:PORT`` (pyserial's URL handlers); ``SocketStream`` is the device side of a
+TCP connection, which pyserial cannot accept.
+"""
+from __future__ import annotations
+
+import select
+import socket
+import threading
+import time
+
+import serial
+
+from ..transport import LinkTimeout
+from .bytestream import ByteStream, StreamClosed
+
+BITS_PER_BYTE = 10
+"""8N1 framing: start bit, 8 data bits, stop bit."""
+
+
+class SerialStream(ByteStream):
+    """A pyserial port (``serial.Serial`` or anything ``serial_for_url`` returns).
+
+    The port is switched to non-blocking reads; waiting is done with ``select`` on the
+    port's file descriptor where it has one. ``byte_time`` defaults to 10/baud for a real
+    serial port and 0 for URL handlers (``socket://``, ``loop://``) whose baud rate means
+    nothing. ``write_timeout`` bounds a write stuck on flow control (LinkTimeout).
+    """
+
+    def __init__(self, port: serial.SerialBase, byte_time: float | None = None,
+                 write_timeout: float | None = 2.0) -> None:
+        self.port = port
+        port.timeout = 0
+        port.write_timeout = write_timeout
+        if byte_time is None:
+            byte_time = BITS_PER_BYTE / port.baudrate if isinstance(port, serial.Serial) else 0.0
+        self.byte_time = byte_time
+        try:
+            self._fd: int | None = port.fileno()
+        except (AttributeError, NotImplementedError, serial.SerialException):
+            self._fd = None
+
+    def write(self, data: bytes) -> None:
+        try:
+            self.port.write(data)
+        except serial.SerialTimeoutException as e:
+            raise LinkTimeout(f"serial write of {len(data)} bytes to {self.port.name} "
+                              f"did not complete within {self.port.write_timeout} s") from e
+        except (serial.SerialException, OSError) as e:
+            raise StreamClosed(f"serial port {self.port.name}: {e}") from e
+
+    def read(self, max_bytes: int, timeout: float) -> bytes:
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                data = self.port.read(max_bytes)
+            except (serial.SerialException, OSError) as e:
+                raise StreamClosed(f"serial port {self.port.name}: {e}") from e
+            left = deadline - time.monotonic()
+            if data or left <= 0:
+                return data
+            if self._fd is None:
+                time.sleep(min(left, 0.001))
+            else:
+                select.select([self._fd], [], [], left)
+
+    def close(self) -> None:
+        self.port.close()
+
+
+def open_serial_stream(target: str, baudrate: int = 115200, **kwargs) -> SerialStream:
+    """A SerialStream on a device path (``/dev/ttyUSB0``) or a pyserial URL (``socket://H:P``).
+
+    ``kwargs`` go to SerialStream (``byte_time``, ``write_timeout``).
+    """
+    try:
+        port = serial.serial_for_url(target, baudrate=baudrate, timeout=0)
+    except (serial.SerialException, OSError, ValueError) as e:
+        raise StreamClosed(f"cannot open {target!r}: {e}") from e
+    return SerialStream(port, **kwargs)
+
+
+class SocketStream(ByteStream):
+    """A connected stream socket (the device server's side of ``socket://``)."""
+
+    def __init__(self, sock: socket.socket) -> None:
+        self.sock = sock
+        sock.setblocking(False)
+        if sock.family in (socket.AF_INET, socket.AF_INET6):
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+
+    def write(self, data: bytes) -> None:
+        view = memoryview(data)
+        while view:
+            try:
+                sent = self.sock.send(view)
+            except BlockingIOError:
+                select.select([], [self.sock], [], 1.0)
+                continue
+            except OSError as e:
+                raise StreamClosed(f"socket {self._peer()}: {e}") from e
+            view = view[sent:]
+
+    def read(self, max_bytes: int, timeout: float) -> bytes:
+        ready, _, _ = select.select([self.sock], [], [], max(timeout, 0.0))
+        if not ready:
+            return b""
+        try:
+            data = self.sock.recv(max_bytes)
+        except BlockingIOError:
+            return b""
+        except OSError as e:
+            raise StreamClosed(f"socket {self._peer()}: {e}") from e
+        if not data:
+            raise StreamClosed(f"socket {self._peer()}: closed by the peer")
+        return data
+
+    def _peer(self) -> str:
+        try:
+            return str(self.sock.getpeername())
+        except OSError:
+            return "(disconnected)"
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class _PipeState:
+    """The shared buffers of a pipe pair: one per direction, one lock for both."""
+
+    def __init__(self) -> None:
+        self.cond = threading.Condition()
+        self.buffers = (bytearray(), bytearray())
+        self.closed = False
+
+
+class PipeStream(ByteStream):
+    """One end of an in-memory pipe pair (thread-safe; ``read`` honours its timeout)."""
+
+    def __init__(self, state: _PipeState, side: int, byte_time: float = 0.0) -> None:
+        self._state = state
+        self._inbox = state.buffers[side]
+        self._outbox = state.buffers[1 - side]
+        self.byte_time = byte_time
+
+    def write(self, data: bytes) -> None:
+        with self._state.cond:
+            if self._state.closed:
+                raise StreamClosed("pipe closed")
+            self._outbox += data
+            self._state.cond.notify_all()
+
+    def read(self, max_bytes: int, timeout: float) -> bytes:
+        deadline = time.monotonic() + timeout
+        with self._state.cond:
+            while not self._inbox:
+                if self._state.closed:
+                    raise StreamClosed("pipe closed")
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return b""
+                self._state.cond.wait(left)
+            data = bytes(self._inbox[:max_bytes])
+            del self._inbox[:max_bytes]
+            return data
+
+    def close(self) -> None:
+        with self._state.cond:
+            self._state.closed = True
+            self._state.cond.notify_all()
+
+
+def pipe_pair(byte_time: float = 0.0) -> tuple[PipeStream, PipeStream]:
+    """Two connected ends; closing either closes both (the peer reads what is left, then
+    StreamClosed)."""
+    state = _PipeState()
+    return PipeStream(state, 0, byte_time), PipeStream(state, 1, byte_time)
