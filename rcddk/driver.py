@@ -20,6 +20,7 @@ from rchal.spec.registers import AST, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION, 
 from .encode import (light_block, material_block, option_words, pixel_geometry,
                      primitive_info_records, transmit_records, triangle_records)
 from .heap import DeviceHeap
+from .regions import Region
 from .scene import DEFAULT_LIGHT, Camera, Light, Material, Options, TriangleSet
 from .tree import Tree, build_tree
 
@@ -70,7 +71,8 @@ class Driver:
         self.materials: dict[int, Material] = {0: Material((1, 1, 1), (1, 1, 1), (0, 0, 0))}
         self.lights: list[Light] = []
         self._static: _Encoded | None = None
-        self._regions: dict[str, tuple[int, int]] = {}
+        self.regions = {name: Region(name, hal, self.heap) for name in
+                        ("node", "list", "primitive", "primitive_info", "transmit")}
         self.static_uploads = 0
         self.times = FrameTimes()
         self.is_model = self.hal.read32(SIMX.offset()) == SIMX_ID
@@ -125,47 +127,27 @@ class Driver:
         return _Encoded(tree, triangle_records(tris), primitive_info_records(tris), prim0, node0, list0)
 
     # memory
-    def _region(self, name: str, nbytes: int) -> tuple[int, bool]:
-        """Address of region ``name`` with room for ``nbytes``; True if it moved."""
-        cur = self._regions.get(name)
-        if cur is not None and cur[1] >= nbytes:
-            return cur[0], False
-        if cur is not None:
-            self.heap.release(cur[0])
-        cap = max(_round_up(max(nbytes, 1), 4096), 2 * (cur[1] if cur else 0))
-        addr = self.heap.alloc(cap, 64)
-        self._regions[name] = (addr, cap)
-        return addr, True
-
-    def _place(self, enc_static: _Encoded | None, enc_dyn: _Encoded | None, groups) -> bool:
-        """Make room for everything; True when a region moved (static data must be rewritten)."""
-        def end(attr, size, start_attr, extra=0):
-            ends = [getattr(e, start_attr) + len(getattr_path(e, attr)) for e in (enc_static, enc_dyn) if e]
-            return size * (max(ends, default=0) + extra)
-        n_groups = 2 if groups is not None else 0
-        moved = False
-        for name, attr, size, start, extra in (
-                ("node", "tree.nodes", 8, "node_start", 0), ("list", "tree.lists", 4, "list_start", 0),
-                ("primitive", "prims", 32, "prim_start", n_groups + 1),
-                ("primitive_info", "infos", 64, "prim_start", n_groups + 1)):
-            _, m = self._region(name, end(attr, size, start, extra))
-            moved |= m
-        _, m = self._region("transmit", 8 * MATERIAL_COUNT)
-        return moved | m
-
-    def _write(self, region: str, index: int, size: int, data: np.ndarray) -> None:
-        if data.size:
-            self.hal.write_mem(self._regions[region][0] + index * size, data)
+    def _place(self, encs: list[_Encoded], n_groups: int) -> None:
+        """Make every region large enough for the records of ``encs`` (and group boxes)."""
+        def end(size, key):
+            return size * max((key(e) for e in encs), default=0)
+        self.regions["node"].ensure(end(8, lambda e: e.node_start + len(e.tree.nodes)) or 8)
+        self.regions["list"].ensure(end(4, lambda e: e.list_start + len(e.tree.lists)) or 4)
+        prims = end(1, lambda e: e.prim_start + len(e.prims))
+        self.regions["primitive"].ensure(32 * (prims + n_groups + 1))
+        self.regions["primitive_info"].ensure(64 * (prims + n_groups + 1))
+        self.regions["transmit"].ensure(8 * MATERIAL_COUNT)
 
     def _write_encoded(self, e: _Encoded) -> None:
-        self._write("node", e.node_start, 8, e.tree.nodes)
-        self._write("list", e.list_start, 4, e.tree.lists)
-        self._write("primitive", e.prim_start, 32, e.prims)
-        self._write("primitive_info", e.prim_start, 64, e.infos)
+        r = self.regions
+        r["node"].write(8 * e.node_start, e.tree.nodes)
+        r["list"].write(4 * e.list_start, e.tree.lists)
+        r["primitive"].write(32 * e.prim_start, e.prims)
+        r["primitive_info"].write(64 * e.prim_start, e.infos)
 
     def _upload_static(self) -> None:
         t0 = time.perf_counter()
-        self._place(self._static, None, None)
+        self._place([self._static], 0)
         self._write_encoded(self._static)
         self.static_uploads += 1
         self.times.upload = time.perf_counter() - t0
@@ -184,17 +166,14 @@ class Driver:
             groups = (g0, _group_records(s, dyn))
         times.build = time.perf_counter() - t0
         t1 = time.perf_counter()
-        moved = self._place(s, dyn, groups)
-        if moved and s is not None:
-            self._write_encoded(s)
-            self.static_uploads += 1
+        self._place([e for e in (s, dyn) if e is not None], 2 if groups is not None else 0)
         if dyn is not None:
             self._write_encoded(dyn)
         if groups is not None:
             g0, recs = groups
-            self._write("primitive", g0, 32, recs)
-            self._write("list", 0, 4, np.array([g0, g0 + 1], dtype=np.uint32))
-        self._write("transmit", 0, 8, transmit_records(self.materials))
+            self.regions["primitive"].write(32 * g0, recs)
+            self.regions["list"].write(0, np.array([g0, g0 + 1], dtype=np.uint32))
+        self.regions["transmit"].write(0, transmit_records(self.materials))
         self._write_registers(s, dyn, groups)
         times.upload = time.perf_counter() - t1
         t2 = time.perf_counter()
@@ -222,12 +201,12 @@ class Driver:
             root = first.node_start
             ast = _ast_words(2 if groups is not None else 1, root, first.tree.box_min, first.tree.box_max)
         self.hal.write_block(AST, ast)
-        cfg = {k: self._regions[k][0] for k in ("node", "primitive", "list", "transmit", "primitive_info")}
+        cfg = {k: self.regions[k].addr for k in ("node", "primitive", "list", "transmit", "primitive_info")}
         cfg.update(texture=0, framebuffer_0=self._fb[0], framebuffer_1=self._fb[0])
         self.hal.write_block(CONFIG, cfg)
         if first is None:
             # nothing to trace: an empty leaf so that the device walks a valid tree
-            self._write("node", 0, 8, build_tree(np.zeros((0, 3, 3), np.float32)).nodes)
+            self.regions["node"].write(0, build_tree(np.zeros((0, 3, 3), np.float32)).nodes)
 
     def _control_words(self) -> np.ndarray:
         vals = pixel_geometry(self.camera, self.width, self.height)
@@ -263,12 +242,6 @@ class Driver:
         if self.is_model:
             out.update({k: int(v) for k, v in self.hal.read_block(SIMX).items()})
         return out
-
-
-def getattr_path(obj, path: str):
-    for p in path.split("."):
-        obj = getattr(obj, p)
-    return obj
 
 
 def _ast_words(n: int, root: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
