@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import struct
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum, IntEnum
 
 MAGIC = b"RL"
@@ -30,6 +30,8 @@ MIN_PAYLOAD = 256
 """Payload every device and host must accept; a register block always fits in one frame."""
 PAYLOAD_LIMIT = 65536
 """Largest payload the protocol allows; bounds every buffer."""
+FRAME_GAP = 0.1
+"""Seconds of silence after which a receiver abandons a partial frame (Decoder.drop_stale)."""
 
 
 class Kind(IntEnum):
@@ -98,6 +100,7 @@ class Reject(str, Enum):
     BAD_HEADER_CRC = "bad_header_crc"  # a magic whose header CRC fails: false sync or corruption
     TOO_LARGE = "too_large"            # authentic header announcing more than the decoder accepts
     BAD_CRC = "bad_crc"                # authentic header, payload CRC fails
+    STALE = "stale"                    # a partial frame abandoned after a silence (drop_stale)
 
 
 @dataclass(frozen=True)
@@ -152,9 +155,30 @@ class Decoder:
         """Bytes held waiting for the rest of a frame."""
         return len(self._buf)
 
-    def reset(self) -> None:
-        """Forget buffered bytes (they are not reported)."""
-        self._buf.clear()
+    def drop_stale(self) -> list[Frame | Rejection]:
+        """Give up on the partial frame held, returning any complete frames found behind it.
+
+        A sender writes a frame without pauses, so a partial frame followed by silence was
+        cut short (a host that went away mid-frame). Without this, its announced length would
+        swallow the next sender's first frames. Receivers call it after FRAME_GAP of silence;
+        the buffer is empty afterwards.
+        """
+        out: list[Frame | Rejection] = []
+        while self._buf:
+            self._drop(1, Reject.STALE, out, self._authentic_header())
+            self._parse(out)
+        return out
+
+    def _authentic_header(self) -> Frame | None:
+        """The header at the start of the buffer, if it is complete and its CRC holds."""
+        buf = self._buf
+        if len(buf) < HEADER_SIZE or not buf.startswith(MAGIC):
+            return None
+        fields = bytes(buf[:HEADER.size])
+        if zlib.crc32(fields) != struct.unpack_from("<I", buf, HEADER.size)[0]:
+            return None
+        _, version, kind, op, reason, seq, addr, arg, _ = HEADER.unpack(fields)
+        return Frame(kind, op, seq, addr, arg, b"", reason, version)
 
     def feed(self, data: bytes) -> list[Frame | Rejection]:
         """Frames and rejections completed by ``data``, in stream order."""
@@ -178,13 +202,11 @@ class Decoder:
                 self._drop(pos, Reject.NO_SYNC, out)
             if len(buf) < HEADER_SIZE:
                 return
-            fields = bytes(buf[:HEADER.size])
-            (header_crc,) = struct.unpack_from("<I", buf, HEADER.size)
-            if zlib.crc32(fields) != header_crc:
+            header = self._authentic_header()
+            if header is None:
                 self._drop(1, Reject.BAD_HEADER_CRC, out)
                 continue
-            _, version, kind, op, reason, seq, addr, arg, length = HEADER.unpack(fields)
-            header = Frame(kind, op, seq, addr, arg, b"", reason, version)
+            (length,) = struct.unpack_from("<I", buf, HEADER.size - 4)
             if length > self.max_payload:
                 self._drop(HEADER_SIZE, Reject.TOO_LARGE, out, header)
                 continue
@@ -199,7 +221,7 @@ class Decoder:
                 # (a sender that stopped mid-frame and started again).
                 self._drop(1, Reject.BAD_CRC, out, header)
                 continue
-            out.append(Frame(kind, op, seq, addr, arg, bytes(buf[HEADER_SIZE:end]), reason, version))
+            out.append(replace(header, payload=bytes(buf[HEADER_SIZE:end])))
             del buf[:end + CRC_SIZE]
 
     def _drop(self, n: int, reason: Reject, out: list[Frame | Rejection],

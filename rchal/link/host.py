@@ -19,7 +19,7 @@ import numpy as np
 
 from ..transport import DEFAULT_TIMEOUT, LinkTimeout, ProgressCallback, Transport, TransportError
 from .bytestream import ByteStream
-from .codec import (MIN_PAYLOAD, OVERHEAD, VERSION, Decoder, Frame, Kind, Nack, Op, Reject, Rejection,
+from .codec import (FRAME_GAP, MIN_PAYLOAD, OVERHEAD, VERSION, Decoder, Frame, Kind, Nack, Op, Reject, Rejection,
                     encode)
 from .protocol import (BUSY_RETRY_DELAY, HOST_MAX_PAYLOAD, REPLY_TIMEOUT, RETRIES, WAIT_ANSWER,
                        WAIT_REQUEST, LinkInfo, negotiated_payload)
@@ -173,7 +173,7 @@ class LinkClient(Transport):
             while verdict is None:
                 item = self._next_item(deadline)
                 if item is None:
-                    verdict = "timeouts"
+                    verdict = "silence"
                 elif isinstance(item, Rejection):
                     verdict = self._rejected(item, seq)
                 elif item.kind == Kind.REQUEST:
@@ -189,7 +189,7 @@ class LinkClient(Transport):
                     deadline = time.monotonic() + span
                 elif item.kind == Kind.NACK and item.reason == Nack.BAD_CRC:
                     self.stats["crc_errors"] += 1
-                    verdict = "crc_errors"
+                    verdict = "damaged"
                 elif item.kind == Kind.NACK and item.reason == Nack.BUSY:
                     self.stats["device_busy"] += 1
                     verdict = "device_busy"
@@ -201,7 +201,7 @@ class LinkClient(Transport):
                                       f"{op.name} at {addr:#x} not sent")
                 time.sleep(BUSY_RETRY_DELAY)
                 continue
-            if verdict == "timeouts":
+            if verdict == "silence":
                 self.stats["timeouts"] += 1
             failures += 1
             if failures > self.retries:
@@ -211,14 +211,14 @@ class LinkClient(Transport):
             self.stats["retries"] += 1
 
     def _rejected(self, item: Rejection, seq: int) -> str | None:
-        """Count a rejection; "crc_errors" when it was our answer, damaged (resend now)."""
-        if item.reason is Reject.NO_SYNC:
+        """Count a rejection; "damaged" when it was our answer (resend now, not at the deadline)."""
+        if item.reason in (Reject.NO_SYNC, Reject.STALE):
             self.stats["garbage_bytes"] += item.byte_count
-            return None
-        self.stats["crc_errors"] += 1
+        else:
+            self.stats["crc_errors"] += 1
         header = item.header
         if header is not None and header.seq == seq and header.kind != Kind.REQUEST:
-            return "crc_errors"
+            return "damaged"
         return None
 
     def _next_item(self, deadline: float) -> Frame | Rejection | None:
@@ -227,7 +227,12 @@ class LinkClient(Transport):
             left = deadline - time.monotonic()
             if left <= 0:
                 return None
-            self._pending.extend(self._decoder.feed(self.stream.read(READ_CHUNK, left)))
+            wait = min(left, FRAME_GAP) if self._decoder.buffered else left
+            data = self.stream.read(READ_CHUNK, wait)
+            if data:
+                self._pending.extend(self._decoder.feed(data))
+            elif self._decoder.buffered and wait >= FRAME_GAP:
+                self._pending.extend(self._decoder.drop_stale())
         return self._pending.popleft()
 
 

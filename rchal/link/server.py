@@ -18,7 +18,7 @@ import numpy as np
 
 from ..transport import DeviceModel, LinkTimeout
 from .bytestream import ByteStream, StreamClosed
-from .codec import VERSION, Decoder, Frame, Kind, Nack, Op, Reject, Rejection, encode
+from .codec import FRAME_GAP, VERSION, Decoder, Frame, Kind, Nack, Op, Reject, Rejection, encode
 from .protocol import DEVICE_MAX_PAYLOAD, KEEPALIVE_INTERVAL, WAIT_ANSWER, WAIT_REQUEST, LinkInfo
 
 READ_CHUNK = 65536
@@ -76,8 +76,13 @@ class LinkServer:
                 now = time.monotonic()
                 if data:
                     last_rx = now
-                    for item in self._decoder.feed(data):
-                        self._handle(item)
+                    items = self._decoder.feed(data)
+                elif self._decoder.buffered and now - last_rx >= FRAME_GAP:
+                    items = self._decoder.drop_stale()
+                else:
+                    items = []
+                for item in items:
+                    self._handle(item)
                 if self._running and now >= self._next_keepalive:
                     self._send_busy(self._running[0])
                 if idle_timeout is not None and not self._running and now - last_rx > idle_timeout:
@@ -110,7 +115,7 @@ class LinkServer:
                 self._start(item)
 
     def _rejected(self, item: Rejection) -> None:
-        if item.reason is Reject.NO_SYNC:
+        if item.reason in (Reject.NO_SYNC, Reject.STALE):
             self.stats["garbage_bytes"] += item.byte_count
             return
         header = item.header
