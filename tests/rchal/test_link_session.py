@@ -17,7 +17,7 @@ from rchal.link.faults import FaultyRelay
 from rchal.link.host import LinkClient
 from rchal.link.protocol import negotiated_payload
 from rchal.link.server import EndReason, LinkServer
-from rchal.link.streams import SocketStream, open_serial_stream, pipe_pair
+from rchal.link.streams import SocketStream, open_serial_stream, pipe_pair, pty_stream
 from rchal.transport import LinkTimeout, TransportError
 
 REG_WORDS = 0x28000 // 4
@@ -404,3 +404,21 @@ def test_a_closed_pipe_reports_stream_closed_after_the_rest_is_read() -> None:
         b.read(100, 0.1)
     with pytest.raises(StreamClosed):
         b.write(b"x")
+
+
+def test_over_a_pty_opened_by_the_host_as_a_serial_port() -> None:
+    """Host: pyserial on the pty path at 3 Mbaud; device: pty_stream; two hosts in turn."""
+    device_stream, path = pty_stream()
+    device = FakeDevice()
+    with serving(device, device_stream):
+        for value in (1, 2):
+            host_stream = open_serial_stream(path, baudrate=3_000_000)
+            client = LinkClient(host_stream, url=f"serial://{path}?baud=3000000")
+            assert client.payload == 14912  # 50 ms of wire at 300 kB/s
+            client.write_regs(0x20, np.array([value], dtype=np.uint32))
+            data = np.full(20_000, value, dtype=np.uint8)
+            client.write_mem(0, data)
+            assert np.array_equal(client.read_mem(0, data.size), data)
+            client.close()
+        assert [w[2] for w in device.writes if w[0] == "reg"] == [bytes([1, 0, 0, 0]), bytes([2, 0, 0, 0])]
+    device_stream.close()
