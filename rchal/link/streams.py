@@ -88,25 +88,34 @@ def open_serial_stream(target: str, baudrate: int = 115200, **kwargs) -> SerialS
 
 
 class SocketStream(ByteStream):
-    """A connected stream socket (the device server's side of ``socket://``)."""
+    """A connected stream socket (the device server's side of ``socket://``).
 
-    def __init__(self, sock: socket.socket) -> None:
+    A write the peer does not drain within ``write_timeout`` seconds is LinkTimeout.
+    """
+
+    def __init__(self, sock: socket.socket, write_timeout: float = 2.0) -> None:
         self.sock = sock
+        self.write_timeout = write_timeout
         sock.setblocking(False)
         if sock.family in (socket.AF_INET, socket.AF_INET6):
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
     def write(self, data: bytes) -> None:
         view = memoryview(data)
+        deadline = time.monotonic() + self.write_timeout
         while view:
             try:
-                sent = self.sock.send(view)
-            except BlockingIOError:
-                select.select([], [self.sock], [], 1.0)
+                view = view[self.sock.send(view):]
                 continue
+            except BlockingIOError:
+                pass
             except OSError as e:
                 raise StreamClosed(f"socket {self._peer()}: {e}") from e
-            view = view[sent:]
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise LinkTimeout(f"socket {self._peer()}: {len(view)} of {len(data)} bytes not taken "
+                                  f"by the peer within {self.write_timeout} s")
+            select.select([], [self.sock], [], left)
 
     def read(self, max_bytes: int, timeout: float) -> bytes:
         ready, _, _ = select.select([self.sock], [], [], max(timeout, 0.0))
