@@ -1,0 +1,113 @@
+"""Argument checking and the number conversions of the f / x / ub variants.
+
+Python-level misuse that the C API could not even express (a string where an enum goes, a
+list where a number goes) raises ``TypeError``; a parameter array with fewer values than
+the parameter needs is ``RC_INVALID_VALUE`` (DESIGN 5), never a read past its end.
+Fixed-point arguments are signed S15.16 (DESIGN 5; the vendor reads them unsigned).
+"""
+from __future__ import annotations
+
+import array
+import numbers
+
+import numpy as np
+
+from .errors import invalid_value
+
+FIXED_ONE = 65536.0
+
+
+def enum(value, what: str = "enum") -> int:
+    """An RCenum / RCuint / RCint argument: a Python or numpy integer (bool included)."""
+    if isinstance(value, (numbers.Integral, np.integer)):
+        return int(value)
+    raise TypeError(f"{what} must be an integer (an RC_* constant), not {type(value).__name__} "
+                    f"{value!r}")
+
+
+integer = enum
+
+
+def number(value, what: str = "argument") -> float:
+    """An RCfloat / RCclampf argument."""
+    if isinstance(value, (numbers.Real, np.integer, np.floating)) and not isinstance(value, np.bool_):
+        return float(value)
+    raise TypeError(f"{what} must be a number, not {type(value).__name__} {value!r}")
+
+
+def int32(value: int) -> int:
+    """The low 32 bits of an integer as a signed int32 (what C does with an RCfixed)."""
+    return (int(value) + 2 ** 31) % 2 ** 32 - 2 ** 31
+
+
+def fixed(value, what: str = "argument") -> float:
+    """An RCfixed argument (signed 16.16) as a float."""
+    return int32(enum(value, what)) / FIXED_ONE
+
+
+def ubyte(value, what: str = "argument") -> float:
+    """An RCubyte colour component (low 8 bits, as C truncates) as a float in [0, 1]."""
+    return (enum(value, what) & 0xFF) / 255.0
+
+
+def to_fixed(values) -> np.ndarray:
+    """Getter conversion float -> fixed: truncation of value * 65536, as int32."""
+    v = np.trunc(np.asarray(values, dtype=np.float64) * FIXED_ONE)
+    v = np.nan_to_num(v, nan=0.0, posinf=2 ** 31 - 1, neginf=-2 ** 31)
+    return np.clip(v, -2 ** 31, 2 ** 31 - 1).astype(np.int32)
+
+
+_RAW = (bytes, bytearray)
+
+
+def values(params, n: int, kind: str, what: str = "params") -> np.ndarray:
+    """The first ``n`` values of a parameter array as float64.
+
+    ``kind`` is "f" (float), "x" (fixed) or "i" (integer). ``bytes`` / ``bytearray`` are the C
+    array's raw bytes (float32 / int32 little-endian); sequences, numpy arrays,
+    ``array.array`` and typed memoryviews give their values. Fewer than ``n`` values is
+    RC_INVALID_VALUE.
+    """
+    if params is None:
+        raise invalid_value(f"{what} is NULL")
+    if isinstance(params, _RAW) or (isinstance(params, memoryview) and params.format in "Bbc"):
+        a = np.frombuffer(bytes(params), dtype="<f4" if kind == "f" else "<i4")
+    else:
+        if isinstance(params, (str, dict, set)):
+            raise TypeError(f"{what} must be an array of numbers, not {type(params).__name__}")
+        if isinstance(params, (numbers.Number, np.generic)):
+            raise TypeError(f"{what} must be an array of numbers (a sequence), not a scalar "
+                            f"{params!r}; use the scalar form of the function")
+        try:
+            a = np.asarray(params)
+        except (TypeError, ValueError) as e:
+            raise TypeError(f"{what} must be an array of numbers: {e}") from None
+        if a.dtype == object or a.dtype.kind not in "biuf":
+            raise TypeError(f"{what} must be an array of numbers, not {a.dtype} values")
+        a = a.ravel()
+        if kind in "xi" and a.dtype.kind == "f":
+            raise TypeError(f"{what} of a fixed/integer function must hold integers, not {a.dtype}")
+    if a.size < n:
+        raise invalid_value(f"{what} has {a.size} values; the parameter needs {n}")
+    a = a[:n]
+    if kind == "x":
+        return np.array([int32(v) for v in a.tolist()], dtype=np.float64) / FIXED_ONE
+    return a.astype(np.float64)
+
+
+def out(params, result: np.ndarray):
+    """Getter result: written into ``params`` when the caller passed an output array."""
+    if params is None:
+        return result
+    if isinstance(params, np.ndarray):
+        if params.size < result.size:
+            raise TypeError(f"output array of {params.size} values; this query returns {result.size}")
+        params.ravel()[:result.size] = result
+        return params
+    if isinstance(params, (list, array.array, bytearray)):
+        if len(params) < result.size:
+            raise TypeError(f"output array of {len(params)} values; this query returns {result.size}")
+        params[:result.size] = type(params)(result.tolist()) if isinstance(params, bytearray) else \
+            result.tolist() if isinstance(params, list) else array.array(params.typecode, result.tolist())
+        return params
+    raise TypeError(f"output array must be a numpy array, list or array.array, not {type(params).__name__}")

@@ -1,0 +1,238 @@
+"""Client arrays (API.md 4, 9): the rc*Pointer state and reading vertices at draw time.
+
+A pointer is a Python buffer, or, while an RC_ARRAY_BUFFER is bound, a byte offset into
+that buffer object (GL semantics: the array keeps reading the object's current store, also
+after the buffer is unbound or its data replaced). The bytes are read as ``type`` says
+(little-endian), ``stride`` bytes apart (0 = tightly packed), at draw time. An array too
+short for the vertices a draw needs is RC_INVALID_VALUE, never a read past its end.
+
+Conversions to float (DESIGN 5: RC_BYTE signed; FIXED signed 16.16; normals honour type):
+positions and texture coordinates take integer values as they are; normals and colours of
+integer types are normalised as GL does ((2c + 1) / (2^b - 1) signed, c / (2^b - 1) unsigned).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import args
+from .buffers import raw_bytes
+from .constants import (RC_ARRAY_BUFFER, RC_BYTE, RC_COLOR_ARRAY, RC_FIXED, RC_FLOAT, RC_INT,
+                        RC_MATRIX_INDEX_ARRAY_OES, RC_NORMAL_ARRAY, RC_POINT_SIZE_ARRAY_OES,
+                        RC_SHORT, RC_TEXTURE_COORD_ARRAY, RC_UNSIGNED_BYTE, RC_UNSIGNED_INT,
+                        RC_UNSIGNED_SHORT, RC_VERTEX_ARRAY, RC_WEIGHT_ARRAY_OES)
+from .entry import api
+from .errors import invalid_enum, invalid_operation, invalid_value
+
+DTYPES = {RC_BYTE: np.dtype("i1"), RC_UNSIGNED_BYTE: np.dtype("u1"), RC_SHORT: np.dtype("<i2"),
+          RC_UNSIGNED_SHORT: np.dtype("<u2"), RC_INT: np.dtype("<i4"),
+          RC_UNSIGNED_INT: np.dtype("<u4"), RC_FIXED: np.dtype("<i4"), RC_FLOAT: np.dtype("<f4")}
+
+
+@dataclass(frozen=True)
+class ArrayKind:
+    name: str
+    sizes: tuple[int, ...]
+    types: tuple[int, ...]
+    normalized: bool
+    default_size: int
+    needs_palette: bool = False
+
+
+KINDS = {
+    RC_VERTEX_ARRAY: ArrayKind("vertex", (2, 3, 4), (RC_BYTE, RC_SHORT, RC_FIXED, RC_FLOAT), False, 4),
+    RC_NORMAL_ARRAY: ArrayKind("normal", (3,), (RC_BYTE, RC_SHORT, RC_FIXED, RC_FLOAT), True, 3),
+    RC_TEXTURE_COORD_ARRAY: ArrayKind("texcoord", (2, 3, 4), (RC_BYTE, RC_SHORT, RC_FIXED, RC_FLOAT),
+                                      False, 4),
+    RC_COLOR_ARRAY: ArrayKind("color", (4,), (RC_BYTE, RC_UNSIGNED_BYTE, RC_SHORT, RC_UNSIGNED_SHORT,
+                                              RC_FIXED, RC_FLOAT), True, 4),
+    RC_MATRIX_INDEX_ARRAY_OES: ArrayKind("matrix index", tuple(range(1, 129)),
+                                         (RC_UNSIGNED_BYTE, RC_UNSIGNED_INT), False, 0, True),
+    RC_WEIGHT_ARRAY_OES: ArrayKind("weight", tuple(range(1, 129)), (RC_FIXED, RC_FLOAT), False, 0, True),
+}
+CLIENT_STATES = tuple(KINDS) + (RC_POINT_SIZE_ARRAY_OES,)
+
+
+class ClientArray:
+    """One array's pointer state; ``pointer`` is a Python buffer or None (NULL)."""
+
+    def __init__(self, kind: ArrayKind) -> None:
+        self.kind = kind
+        self.enabled = False
+        self.size = kind.default_size
+        self.type = RC_FLOAT
+        self.stride = 0
+        self.pointer = None
+        self.buffer = 0
+        self.offset = 0
+
+    @property
+    def effective_stride(self) -> int:
+        return self.stride or self.size * DTYPES[self.type].itemsize
+
+    @property
+    def is_null(self) -> bool:
+        return self.pointer is None and self.buffer == 0
+
+    def reset(self) -> None:
+        self.size, self.type, self.stride = self.kind.default_size, RC_FLOAT, 0
+        self.pointer, self.buffer, self.offset = None, 0, 0
+
+    def source(self, ctx) -> tuple[np.ndarray, int]:
+        """(bytes, start offset) the array reads from now."""
+        if self.buffer:
+            store = ctx.buffers.objects[self.buffer].store
+            return (np.frombuffer(store, dtype=np.uint8) if store else np.zeros(0, np.uint8)), self.offset
+        return raw_bytes(self.pointer, f"{self.kind.name} pointer"), 0
+
+
+class ArrayState:
+    def __init__(self) -> None:
+        self.arrays = {k: ClientArray(kind) for k, kind in KINDS.items()}
+        self.point_size_enabled = False
+
+    def __getitem__(self, which: int) -> ClientArray:
+        return self.arrays[which]
+
+    def forget_buffer(self, name: int) -> None:
+        """Arrays sourced from a deleted buffer become NULL (API.md 1)."""
+        for a in self.arrays.values():
+            if a.buffer == name:
+                a.reset()
+
+
+def gather(raw: np.ndarray, offset: int, stride: int, size: int, dtype: np.dtype,
+           indices: np.ndarray, what: str) -> np.ndarray:
+    """(n, size) values of ``dtype`` for the vertices ``indices``; checks the bounds."""
+    n = len(indices)
+    if n == 0:
+        return np.zeros((0, size), dtype=dtype)
+    esize = size * dtype.itemsize
+    lo, hi = int(indices.min()), int(indices.max())
+    need = offset + hi * stride + esize
+    if lo < 0 or need > raw.size:
+        raise invalid_value(f"{what} array of {raw.size - offset} bytes is too short: vertex {hi} "
+                            f"with stride {stride} needs {need - offset}")
+    pos = offset + indices.astype(np.int64)[:, None] * stride + np.arange(esize)
+    return np.ascontiguousarray(raw[pos]).view(dtype).reshape(n, size)
+
+
+def to_float(values: np.ndarray, type_: int, normalized: bool) -> np.ndarray:
+    v = values.astype(np.float64)
+    if type_ == RC_FIXED:
+        return v / args.FIXED_ONE
+    if type_ == RC_FLOAT or not normalized:
+        return v
+    bits = 8 * values.dtype.itemsize
+    if values.dtype.kind == "i":
+        return (2.0 * v + 1.0) / (2.0 ** bits - 1.0)
+    return v / (2.0 ** bits - 1.0)
+
+
+def read(ctx, which: int, indices: np.ndarray) -> np.ndarray:
+    """Float64 (n, size) values of an array for ``indices``."""
+    a = ctx.arrays[which]
+    raw, offset = a.source(ctx)
+    dtype = DTYPES[a.type]
+    vals = gather(raw, offset, a.effective_stride, a.size, dtype, indices, a.kind.name)
+    if which == RC_MATRIX_INDEX_ARRAY_OES:
+        return vals.astype(np.int64)
+    return to_float(vals, a.type, a.kind.normalized)
+
+
+# entry points
+
+def _client_state(array) -> int:
+    array = args.enum(array, "array")
+    if array not in CLIENT_STATES:
+        raise invalid_enum(f"client array {array:#x}")
+    return array
+
+
+@api
+def rcEnableClientState(ctx, array) -> None:
+    array = _client_state(array)
+    if array == RC_POINT_SIZE_ARRAY_OES:
+        ctx.arrays.point_size_enabled = True
+    else:
+        ctx.arrays[array].enabled = True
+
+
+@api
+def rcDisableClientState(ctx, array) -> None:
+    array = _client_state(array)
+    if array == RC_POINT_SIZE_ARRAY_OES:
+        ctx.arrays.point_size_enabled = False
+    else:
+        ctx.arrays[array].enabled = False
+
+
+def set_pointer(ctx, which: int, size, type_, stride, pointer) -> None:
+    """The checks of API.md 4 / 9 in their order, then the state."""
+    kind = KINDS[which]
+    if kind.needs_palette and not ctx.matrices.palette_enabled:
+        raise invalid_operation(f"{kind.name} pointer while the matrix palette is disabled")
+    size, type_, stride = args.integer(size, "size"), args.enum(type_, "type"), args.integer(stride, "stride")
+    if type_ not in kind.types:
+        raise invalid_enum(f"{kind.name} array type {type_:#x}")
+    if size not in kind.sizes:
+        raise invalid_value(f"{kind.name} array size {size}: expected one of {kind.sizes[0]}.."
+                            f"{kind.sizes[-1]}" if len(kind.sizes) > 1 else
+                            f"{kind.name} array size {size}: expected {kind.sizes[0]}")
+    if stride < 0:
+        raise invalid_value(f"stride {stride}")
+    vbo = ctx.buffers.bound[RC_ARRAY_BUFFER]
+    if vbo:
+        if pointer is None:
+            pointer = 0
+        if not isinstance(pointer, (int, np.integer)) or isinstance(pointer, bool):
+            raise TypeError(f"{kind.name} pointer: with an RC_ARRAY_BUFFER bound the pointer is a "
+                            f"byte offset (int), not {type(pointer).__name__}")
+        pointer = int(pointer)
+        obj = ctx.buffers.objects[vbo]
+        if obj.store is None:
+            raise invalid_operation("the bound RC_ARRAY_BUFFER has no store (rcBufferData first)")
+        if pointer < 0 or pointer >= obj.size:
+            raise invalid_value(f"offset {pointer} outside the buffer store of {obj.size} bytes")
+    elif pointer is not None:
+        if isinstance(pointer, (int, np.integer)):
+            raise TypeError(f"{kind.name} pointer: an int is a buffer offset and needs a bound "
+                            "RC_ARRAY_BUFFER; pass a Python buffer (numpy array, bytes, ...)")
+        raw_bytes(pointer, f"{kind.name} pointer")  # TypeError now rather than at draw time
+    a = ctx.arrays[which]
+    a.size, a.type, a.stride = size, type_, stride
+    if vbo:
+        a.pointer, a.buffer, a.offset = None, vbo, pointer
+    else:
+        a.pointer, a.buffer, a.offset = pointer, 0, 0
+
+
+@api
+def rcVertexPointer(ctx, size, type, stride, pointer) -> None:
+    set_pointer(ctx, RC_VERTEX_ARRAY, size, type, stride, pointer)
+
+
+@api
+def rcNormalPointer(ctx, type, stride, pointer) -> None:
+    set_pointer(ctx, RC_NORMAL_ARRAY, 3, type, stride, pointer)
+
+
+@api
+def rcTexCoordPointer(ctx, size, type, stride, pointer) -> None:
+    set_pointer(ctx, RC_TEXTURE_COORD_ARRAY, size, type, stride, pointer)
+
+
+@api
+def rcColorPointer(ctx, size, type, stride, pointer) -> None:
+    set_pointer(ctx, RC_COLOR_ARRAY, size, type, stride, pointer)
+
+
+@api
+def rcMatrixIndexPointerOES(ctx, size, type, stride, pointer) -> None:
+    set_pointer(ctx, RC_MATRIX_INDEX_ARRAY_OES, size, type, stride, pointer)
+
+
+@api
+def rcWeightPointerOES(ctx, size, type, stride, pointer) -> None:
+    set_pointer(ctx, RC_WEIGHT_ARRAY_OES, size, type, stride, pointer)

@@ -1,0 +1,88 @@
+"""A rendering context: the whole API state and one driver (DESIGN 4).
+
+    with Context(400, 240) as ctx:        # current inside the block
+        rcViewport(0, 0, 400, 240) ...
+
+A Context is current from its creation (and again inside ``with``); the module-level rc*
+functions act on the current context, and each is also a method: ``ctx.rcFinish()``.
+Its width and height are its surface, as an EGL surface is: the viewport starts as
+(0, 0, width, height). ``device`` is a device URL (else RC_DEVICE, else inproc://);
+``render=False`` makes a context without a device: every call behaves the same, rcFinish
+records the frame (``last_frame``) but renders nothing (for tests of the geometry).
+"""
+from __future__ import annotations
+
+import functools
+
+from rchal import open_hal
+from rcddk.driver import Driver
+
+from .arrays import ArrayState
+from .buffers import BufferState
+from .camera import MAX_VIEWPORT, CameraState
+from .entry import REGISTRY, make_current, peek_current
+from .errors import ErrorSlot
+from .frame import DeviceSync, FrameState
+from .lights import LightTable
+from .materials import MaterialTable
+from .matrices import MatrixState
+from .options import OptionState
+from .textures import TextureState
+
+
+class Context:
+    def __init__(self, width: int = 800, height: int = 480, device: str | None = None,
+                 render: bool = True) -> None:
+        if not (isinstance(width, int) and isinstance(height, int)):
+            raise TypeError(f"context size must be integers, not {width!r} x {height!r}")
+        if not (1 <= width <= MAX_VIEWPORT and 1 <= height <= MAX_VIEWPORT):
+            raise ValueError(f"context size {width}x{height}: 1..{MAX_VIEWPORT} each")
+        self.width, self.height = width, height
+        self.errors = ErrorSlot()
+        self.matrices = MatrixState()
+        self.camera = CameraState(width, height)
+        self.buffers = BufferState()
+        self.arrays = ArrayState()
+        self.materials = MaterialTable()
+        self.textures = TextureState()
+        self.lights = LightTable()
+        self.options = OptionState()
+        self.frame = FrameState()
+        self.driver = Driver(open_hal(device), width, height) if render else None
+        self.sync = DeviceSync(self.driver)
+        self.framebuffer = None
+        self.last_frame = None
+        self._previous = []
+        make_current(self)
+
+    def __getattr__(self, name: str):
+        f = REGISTRY.get(name)
+        if f is None:
+            raise AttributeError(f"{type(self).__name__} has no attribute {name!r}")
+        return functools.partial(f, self)
+
+    def __enter__(self) -> "Context":
+        self._previous.append(peek_current())
+        make_current(self)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        make_current(self._previous.pop() if self._previous else None)
+        self.close()
+
+    def close(self) -> None:
+        """Release the device link (the context stays usable without rendering)."""
+        if self.driver is not None:
+            try:
+                self.driver.hal.close()
+            finally:
+                self.driver = None
+                self.sync.driver = None
+
+    def pending_triangles(self):
+        """The dynamic triangles drawn since the last frame (world space)."""
+        return self.frame.dynamic_set()
+
+    def __repr__(self) -> str:
+        return (f"Context({self.width}x{self.height}, "
+                f"{'no device' if self.driver is None else 'device'})")

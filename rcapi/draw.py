@@ -1,0 +1,194 @@
+"""Drawing (API.md 4): rcDrawArrays / rcDrawElements turn client arrays into world-space
+triangles, consumed at draw time.
+
+Per draw: the vertex indices of the mode's triangles are read from the enabled arrays
+(bounds-checked), positions go through the current modelview (or, with the OES matrix
+palette, through the weighted palette matrices, as in GL), normals through the inverse
+transpose, texture coordinates through the texture matrix. Each triangle latches the
+current material, the RC_USE_* primitive flags and its texture LOD base. No normal array:
+flat normals from the positions (v1 - v0) x (v2 - v0).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from rcddk.scene import TriangleSet
+
+from . import args, arrays, assembly
+from .buffers import raw_bytes
+from .constants import (RC_BYTE, RC_COLOR_ARRAY, RC_ELEMENT_ARRAY_BUFFER, RC_INT,
+                        RC_MATRIX_INDEX_ARRAY_OES, RC_NORMAL_ARRAY, RC_SHORT,
+                        RC_TEXTURE_COORD_ARRAY, RC_UNSIGNED_BYTE, RC_UNSIGNED_INT,
+                        RC_UNSIGNED_SHORT, RC_VERTEX_ARRAY, RC_WEIGHT_ARRAY_OES)
+from .entry import api
+from .errors import invalid_enum, invalid_operation, invalid_value
+from .materials import DIFFUSE_SLOT, NORMAL_SLOT
+from .matrices import PALETTE_SIZE, normal_matrix
+
+INDEX_DTYPES = {RC_UNSIGNED_BYTE: np.dtype("u1"), RC_BYTE: np.dtype("u1"),
+                RC_UNSIGNED_SHORT: np.dtype("<u2"), RC_SHORT: np.dtype("<u2"),
+                RC_UNSIGNED_INT: np.dtype("<u4"), RC_INT: np.dtype("<u4")}
+SHADED_ARRAYS = (RC_VERTEX_ARRAY, RC_NORMAL_ARRAY, RC_TEXTURE_COORD_ARRAY, RC_COLOR_ARRAY)
+
+
+def _homogeneous(v: np.ndarray) -> np.ndarray:
+    out = np.zeros((len(v), 4))
+    out[:, 3] = 1.0
+    out[:, :v.shape[1]] = v
+    return out
+
+
+def _project(h: np.ndarray) -> np.ndarray:
+    w = h[:, 3:4]
+    return np.where((w != 0) & (w != 1), h[:, :3] / np.where(w == 0, 1, w), h[:, :3])
+
+
+def _skin(ctx, ids: np.ndarray):
+    """Per-vertex blended palette matrices (U, 4, 4) and normal matrices, or None."""
+    ms = ctx.matrices
+    ia, wa = ctx.arrays[RC_MATRIX_INDEX_ARRAY_OES], ctx.arrays[RC_WEIGHT_ARRAY_OES]
+    if not ms.palette_enabled or ia.is_null or wa.is_null or ia.size == 0 or wa.size == 0:
+        return None
+    idx = arrays.read(ctx, RC_MATRIX_INDEX_ARRAY_OES, ids)
+    w = arrays.read(ctx, RC_WEIGHT_ARRAY_OES, ids)
+    k = min(idx.shape[1], w.shape[1])
+    idx, w = idx[:, :k], w[:, :k]
+    valid = idx < PALETTE_SIZE
+    w = np.where(valid, w, 0.0)
+    idx = np.where(valid, idx, 0)
+    pal = np.stack(ms.palette)
+    nrm = np.stack([normal_matrix(p) for p in ms.palette])
+    return np.einsum("uk,ukij->uij", w, pal[idx]), np.einsum("uk,ukij->uij", w, nrm[idx])
+
+
+def _tangent_frame(v: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """(T, 3, 3) tangent, bitangent, normal per triangle (ALGORITHMS.md 6.8)."""
+    p1, p2 = v[:, 1] - v[:, 0], v[:, 2] - v[:, 0]
+    d1, d2 = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
+    den = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    r = np.divide(1.0, den, out=np.zeros_like(den), where=den != 0)[:, None]
+    t = r * (d2[:, 1:2] * p1 - d1[:, 1:2] * p2)
+    b = r * (d1[:, 0:1] * p2 - d2[:, 0:1] * p1)
+    tb = np.cross(t, b)
+    ln = np.sqrt(np.linalg.norm(tb, axis=1, keepdims=True))
+    n = np.divide(tb, ln, out=np.zeros_like(tb), where=ln > 0)
+    flip = np.einsum("ij,ij->i", n, np.cross(p2, p1)) < 0
+    n[flip] *= -1
+    t[flip] *= -1
+    return np.stack([t, b, n], axis=1)
+
+
+def _base_lod(v: np.ndarray, uv: np.ndarray, tex_size, pixel_size) -> np.ndarray:
+    """Texture LOD base per triangle (ALGORITHMS.md 6.7); 1.0 for zero areas."""
+    u, w = uv[..., 0], uv[..., 1]
+    a_uv = np.abs((u[:, 0] * w[:, 1] + u[:, 1] * w[:, 2] + u[:, 2] * w[:, 0])
+                  - (u[:, 1] * w[:, 0] + u[:, 2] * w[:, 1] + u[:, 0] * w[:, 2]))
+    a_xyz = np.linalg.norm(np.cross(v[:, 2] - v[:, 0], v[:, 1] - v[:, 0]), axis=1)
+    num = pixel_size[0] * pixel_size[1] * a_uv * tex_size[0] * tex_size[1]
+    ok = (a_uv > 0) & (a_xyz > 0)
+    return np.where(ok, np.sqrt(np.divide(num, a_xyz, out=np.ones_like(num), where=ok)), 1.0)
+
+
+def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
+    """The world-space triangles of one draw; None when it draws nothing. No state changes."""
+    arr = ctx.arrays
+    if not arr[RC_VERTEX_ARRAY].enabled:
+        return None
+    if any(arr[k].enabled and arr[k].is_null for k in SHADED_ARRAYS):
+        return None
+    tri = assembly.triangles(mode, len(vertex_ids))
+    if len(tri) == 0:
+        return None
+    used = vertex_ids[tri]
+    ids, inv = np.unique(used, return_inverse=True)
+    inv = inv.reshape(used.shape)
+    pos = _homogeneous(arrays.read(ctx, RC_VERTEX_ARRAY, ids))
+    nrm = arrays.read(ctx, RC_NORMAL_ARRAY, ids) if arr[RC_NORMAL_ARRAY].enabled else None
+    tc = _homogeneous(arrays.read(ctx, RC_TEXTURE_COORD_ARRAY, ids)) \
+        if arr[RC_TEXTURE_COORD_ARRAY].enabled else None
+    if arr[RC_COLOR_ARRAY].enabled:
+        arrays.read(ctx, RC_COLOR_ARRAY, ids)  # checked like the others, unused for shading
+    skin = _skin(ctx, ids)
+    if skin is None:
+        mv = ctx.matrices.modelview
+        world = _project(pos @ mv.T)
+        if nrm is not None:
+            nrm = nrm @ normal_matrix(mv).T
+    else:
+        world = _project(np.einsum("uij,uj->ui", skin[0], pos))
+        if nrm is not None:
+            nrm = np.einsum("uij,uj->ui", skin[1], nrm)
+    tm = ctx.matrices.texture
+    if tc is None:
+        tc = np.tile([0.0, 0.0, 0.0, 1.0], (len(ids), 1))
+    st = tc @ tm.T
+    q = st[:, 3:4]
+    uv = np.where(q != 0, st[:, :2] / np.where(q == 0, 1, q), st[:, :2])
+    v = world[inv]
+    uvt = uv[inv]
+    m = ctx.materials.cur
+    normals = None if nrm is None else nrm[inv]
+    if m.slots[NORMAL_SLOT].enabled:
+        normals = _tangent_frame(v, uvt)
+    dtex = m.slots[DIFFUSE_SLOT].texture
+    lod = _base_lod(v, uvt, dtex.size, ctx.camera.pixel_size) if dtex is not None and dtex.has_image \
+        else None
+    n = len(v)
+    return TriangleSet(v, material=np.full(n, ctx.materials.current), normals=normals, uvs=uvt,
+                       flags=np.full(n, ctx.options.primitive_flags), base_lod=lod)
+
+
+def _mode(mode) -> int:
+    mode = args.enum(mode, "mode")
+    if mode not in assembly.MODES:
+        raise invalid_enum(f"draw mode {mode:#x}: RC_TRIANGLES, RC_TRIANGLE_STRIP, "
+                           "RC_TRIANGLE_FAN or RC_QUADS")
+    return mode
+
+
+@api
+def rcDrawArrays(ctx, mode, first, count) -> None:
+    mode = _mode(mode)
+    first, count = args.integer(first, "first"), args.integer(count, "count")
+    if count < 0:
+        raise invalid_value(f"count {count}")
+    if first < 0:
+        raise invalid_value(f"first {first}: the arrays are never read before their start")
+    tris = triangles_for(ctx, mode, first + np.arange(count, dtype=np.int64))
+    if tris is not None:
+        ctx.frame.add(tris)
+
+
+@api
+def rcDrawElements(ctx, mode, count, type, indices) -> None:
+    mode = _mode(mode)
+    count = args.integer(count, "count")
+    if count < 0:
+        raise invalid_value(f"count {count}")
+    ebo = ctx.buffers.bound[RC_ELEMENT_ARRAY_BUFFER]
+    if ebo:
+        store = ctx.buffers.objects[ebo].store
+        if store is None:
+            raise invalid_operation("the bound RC_ELEMENT_ARRAY_BUFFER has no store")
+        offset = 0 if indices is None else indices
+        if not isinstance(offset, (int, np.integer)) or isinstance(offset, bool):
+            raise TypeError("indices: with an RC_ELEMENT_ARRAY_BUFFER bound, indices is a byte "
+                            f"offset (int), not {offset.__class__.__name__}")
+        raw, offset = np.frombuffer(store, dtype=np.uint8), int(offset)
+    else:
+        if indices is None:
+            raise invalid_operation("indices is NULL")
+        if isinstance(indices, (int, np.integer)):
+            raise TypeError("indices: an int is an offset and needs a bound RC_ELEMENT_ARRAY_BUFFER")
+        raw, offset = raw_bytes(indices, "indices"), 0
+    type_ = args.enum(type, "type")
+    if type_ not in INDEX_DTYPES:
+        raise invalid_enum(f"index type {type_:#x}")
+    dt = INDEX_DTYPES[type_]
+    if offset < 0 or offset + count * dt.itemsize > raw.size:
+        raise invalid_value(f"indices hold {max(raw.size - offset, 0)} bytes; {count} indices of "
+                            f"{dt.itemsize} bytes needed")
+    ids = raw[offset:offset + count * dt.itemsize].copy().view(dt).astype(np.int64)
+    tris = triangles_for(ctx, mode, ids)
+    if tris is not None:
+        ctx.frame.add(tris)

@@ -1,0 +1,227 @@
+"""The frame (API.md 0.4, 11): static and dynamic triangles, rcFinish, the scene calls and
+the readback extension rcReadPixels.
+
+Triangles are consumed at draw time into world space. Draws between rcStaticSceneBegin /
+End form the static scene (its kd-tree built once, at End, kept until rcSceneAllInit); the
+others are dynamic and last one frame. rcFinish hands the frame to the driver (camera,
+lights, materials, textures, options as they are now), renders, keeps the image for
+rcReadPixels, and resets the modelview and texture matrices. ``Context.last_frame`` keeps
+what the driver was given, so tests can check the geometry without rendering.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rcddk.heap import OutOfDeviceMemory
+from rcddk.scene import Camera, Light, Material, Options, TriangleSet
+from rcddk.textures import release_texture, texture_word, upload_texture
+
+from . import args
+from .constants import (RC_CLAMP_TO_EDGE, RC_INVALID_OPERATION, RC_MIRRORED_REPEAT,
+                        RC_OUT_OF_MEMORY, RC_RGB, RC_RGBA, RC_UNSIGNED_BYTE)
+from .entry import api
+from .errors import RCError, invalid_enum, invalid_value
+from .materials import DIFFUSE_SLOT, NORMAL_SLOT, MaterialState, bind
+
+
+def _empty() -> TriangleSet:
+    return TriangleSet(np.zeros((0, 3, 3), np.float32))
+
+
+class FrameState:
+    def __init__(self) -> None:
+        self.static: TriangleSet = _empty()
+        self.pending: list[TriangleSet] = []
+        self.dynamic: list[TriangleSet] = []
+        self.in_static = False
+
+    def add(self, tris: TriangleSet) -> None:
+        (self.pending if self.in_static else self.dynamic).append(tris)
+
+    def dynamic_set(self) -> TriangleSet:
+        return TriangleSet.concat(self.dynamic)
+
+
+@dataclass
+class FrameRecord:
+    """What one rcFinish gave the driver, and the image it got back (None if not rendered)."""
+
+    static: TriangleSet
+    dynamic: TriangleSet
+    camera: Camera
+    lights: list[Light]
+    materials: dict[int, Material]
+    options: Options
+    width: int
+    height: int
+    image: np.ndarray | None = None
+    times: object = None
+
+    @property
+    def triangles(self) -> TriangleSet:
+        """Static and dynamic triangles of the frame, world space."""
+        return TriangleSet.concat([self.static, self.dynamic])
+
+
+def _wrap_bits(slot) -> dict:
+    return dict(repeat_u=slot.wrap_s != RC_CLAMP_TO_EDGE, repeat_v=slot.wrap_t != RC_CLAMP_TO_EDGE,
+                mirror_u=slot.wrap_s == RC_MIRRORED_REPEAT, mirror_v=slot.wrap_t == RC_MIRRORED_REPEAT)
+
+
+class DeviceSync:
+    """Keeps the driver's materials and device texture copies in step with the API."""
+
+    def __init__(self, driver) -> None:
+        self.driver = driver
+        self.materials: dict[int, Material] = {}
+        self.uploads: dict[int, tuple[object, int, object]] = {}  # id(obj) -> (obj, version, up)
+
+    def _upload(self, tex):
+        if tex is None or not tex.has_image:
+            return None
+        if self.driver is None:
+            return None
+        cur = self.uploads.get(id(tex))
+        if cur is not None and cur[1] == tex.version:
+            return cur[2]
+        if cur is not None:
+            release_texture(self.driver, cur[2])
+        up = upload_texture(self.driver, tex.levels)
+        self.uploads[id(tex)] = (tex, tex.version, up)
+        return up
+
+    def material(self, m: MaterialState) -> Material:
+        words = []
+        for slot in m.slots:
+            up = self._upload(slot.texture)
+            enable = slot.enabled and slot.texture is not None and slot.texture.has_image
+            words.append(texture_word(up if enable else None, enable=enable, **_wrap_bits(slot)))
+        return Material(tuple(m.ambient), tuple(m.diffuse), tuple(m.specular), m.specular_level,
+                        m.shininess, m.reflection, m.transmittance, m.refraction_index,
+                        words[DIFFUSE_SLOT], words[NORMAL_SLOT])
+
+    def sync_materials(self, table) -> dict[int, Material]:
+        out = {name: self.material(m) for name, m in table.objects.items()}
+        if self.driver is not None:
+            for name, mat in out.items():
+                if self.materials.get(name) != mat:
+                    self.driver.set_material(name, mat)
+                    self.materials[name] = mat
+            live = {id(s.texture) for m in table.objects.values() for s in m.slots if s.texture}
+            for key in [k for k in self.uploads if k not in live]:
+                release_texture(self.driver, self.uploads.pop(key)[2])
+        return out
+
+
+def _options(ctx) -> Options:
+    o = ctx.options
+    return Options(shadow=o.shadow, color_shadow=o.color_shadow, lod=o.lod,
+                   ray_bounce=o.depth_bounce, threshold_weight=o.threshold_weight,
+                   background=tuple(o.clear_color[:3]),
+                   extra={"rendering": o.rendering, "clear_alpha": o.clear_color[3]})
+
+
+def finish(ctx) -> FrameRecord:
+    fr = ctx.frame
+    if fr.in_static:
+        raise RCError(RC_INVALID_OPERATION, "rcFinish between rcStaticSceneBegin and rcStaticSceneEnd")
+    w, h = ctx.camera.viewport[2], ctx.camera.viewport[3]
+    dyn = fr.dynamic_set()
+    try:
+        mats = ctx.sync.sync_materials(ctx.materials)
+    except OutOfDeviceMemory as e:
+        raise RCError(RC_OUT_OF_MEMORY, str(e)) from None
+    rec = FrameRecord(fr.static, dyn, ctx.camera.driver_camera(), ctx.lights.driver_lights(), mats,
+                      _options(ctx), w, h)
+    d = ctx.driver
+    if d is not None:
+        if w and h:
+            if (d.width, d.height) != (w, h):
+                d.set_resolution(w, h)
+            d.camera, d.options, d.lights = rec.camera, rec.options, rec.lights
+            try:
+                rec.image = d.render(dyn if len(dyn) else None)
+            except OutOfDeviceMemory as e:
+                raise RCError(RC_OUT_OF_MEMORY, str(e)) from None
+            rec.times = d.times
+        else:
+            rec.image = np.zeros((h, w, 3), np.uint8)
+        ctx.framebuffer = rec.image
+    fr.dynamic = []
+    ctx.matrices.reset_frame()
+    ctx.last_frame = rec
+    return rec
+
+
+@api
+def rcFinish(ctx) -> None:
+    finish(ctx)
+
+
+@api
+def rcFlush(ctx) -> None:
+    finish(ctx)
+
+
+@api
+def rcStaticSceneBegin(ctx) -> None:
+    ctx.frame.in_static = True
+    ctx.frame.pending = []
+
+
+@api
+def rcStaticSceneEnd(ctx) -> None:
+    fr = ctx.frame
+    if not fr.in_static or not any(len(t) for t in fr.pending):
+        fr.in_static, fr.pending = False, []
+        return
+    static = TriangleSet.concat([fr.static, *fr.pending])
+    if ctx.driver is not None:
+        try:
+            ctx.driver.set_static(static)
+        except OutOfDeviceMemory as e:
+            raise RCError(RC_OUT_OF_MEMORY, str(e)) from None
+    fr.static, fr.pending, fr.in_static = static, [], False
+    ctx.matrices.reset_frame()
+
+
+@api
+def rcSceneAllInit(ctx) -> None:
+    fr = ctx.frame
+    if ctx.driver is not None:
+        ctx.driver.set_static(None)
+    fr.static, fr.pending, fr.dynamic, fr.in_static = _empty(), [], [], False
+    bind(ctx, 0)
+
+
+@api(on_error=lambda *a, **k: k.get("pixels", a[6] if len(a) > 6 else None))
+def rcReadPixels(ctx, x, y, width, height, format, type, pixels=None):
+    """The extension: the last frame's pixels, rows top to bottom; (x, y) is the lower-left
+    corner in GL window coordinates (y = 0 is the bottom row). Pixels outside the frame
+    read as 0; RGBA gives alpha 255."""
+    x, y = args.integer(x, "x"), args.integer(y, "y")
+    width, height = args.integer(width, "width"), args.integer(height, "height")
+    fmt, type_ = args.enum(format, "format"), args.enum(type, "type")
+    if fmt not in (RC_RGB, RC_RGBA):
+        raise invalid_enum(f"format {fmt:#x}: RC_RGB or RC_RGBA")
+    if type_ != RC_UNSIGNED_BYTE:
+        raise invalid_enum(f"type {type_:#x}: RC_UNSIGNED_BYTE")
+    if width < 0 or height < 0:
+        raise invalid_value(f"size {width}x{height}")
+    comps = 3 if fmt == RC_RGB else 4
+    out = np.zeros((height, width, comps), np.uint8)
+    img = ctx.framebuffer
+    if img is not None and width and height:
+        fh, fw = img.shape[:2]
+        rows_bottom = np.arange(y, y + height)[::-1]  # output row 0 = the top row of the region
+        src_rows = fh - 1 - rows_bottom
+        cols = np.arange(x, x + width)
+        rok = (src_rows >= 0) & (src_rows < fh)
+        cok = (cols >= 0) & (cols < fw)
+        sub = img[np.ix_(src_rows[rok], cols[cok])]
+        out[np.ix_(np.nonzero(rok)[0], np.nonzero(cok)[0], np.arange(3))] = sub
+        if comps == 4:
+            out[np.ix_(np.nonzero(rok)[0], np.nonzero(cok)[0], [3])] = 255
+    return args.out(pixels, out.ravel()) if pixels is not None else out

@@ -1,0 +1,246 @@
+"""Materials (API.md 2, 11): 512 slots that own their textures; rcColor4*.
+
+Name 0 is the default material and always exists. A new name (rcGenMaterials, or binding
+an unknown name) starts as a copy of the current material, texture slots included. Every
+triangle keeps the name of the material current when it was drawn; the slots' values are
+sent to the hardware at each frame (a change after drawing affects triangles already drawn,
+as in the vendor's register model).
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import args
+from .constants import (RC_AMBIENT, RC_AMBIENT_AND_DIFFUSE, RC_BACK, RC_CLAMP_TO_EDGE, RC_DIFFUSE,
+                        RC_EMISSION, RC_FRONT, RC_FRONT_AND_BACK, RC_REFLECTION, RC_REFRACTION_INDEX,
+                        RC_REPEAT, RC_SHININESS, RC_SPECULAR, RC_SPECULAR_LEVEL, RC_TRANSMITTANCE)
+from .entry import api
+from .constants import RC_OUT_OF_MEMORY
+from .errors import RCError, invalid_enum, invalid_value
+
+MATERIAL_COUNT = 512
+DIFFUSE_SLOT, NORMAL_SLOT = 0, 1
+COLOR_PNAMES = {RC_AMBIENT: ("ambient",), RC_DIFFUSE: ("diffuse",), RC_SPECULAR: ("specular",),
+                RC_AMBIENT_AND_DIFFUSE: ("ambient", "diffuse")}
+SCALAR_PNAMES = {RC_SHININESS: "shininess", RC_SPECULAR_LEVEL: "specular_level",
+                 RC_REFLECTION: "reflection", RC_TRANSMITTANCE: "transmittance",
+                 RC_REFRACTION_INDEX: "refraction_index"}
+
+
+@dataclass
+class TextureSlot:
+    """A material's diffuse or normal-map slot: the texture object, its enable and wraps."""
+
+    texture: object = None  # rcapi.textures.TextureObject, None = texture 0 (no image)
+    enabled: bool = False
+    wrap_s: int = RC_REPEAT
+    wrap_t: int = RC_REPEAT
+
+
+@dataclass
+class MaterialState:
+    ambient: tuple = (0.2, 0.2, 0.2)
+    diffuse: tuple = (0.8, 0.8, 0.8)
+    specular: tuple = (0.8, 0.8, 0.8)
+    shininess: float = 0.0
+    specular_level: float = 0.0
+    reflection: float = 0.0
+    transmittance: float = 0.0
+    refraction_index: float = 1.0
+    slots: list = field(default_factory=lambda: [TextureSlot(), TextureSlot()])
+
+    def copy(self) -> "MaterialState":
+        m = copy.copy(self)
+        m.slots = [copy.copy(s) for s in self.slots]
+        return m
+
+
+class MaterialTable:
+    def __init__(self) -> None:
+        m0 = MaterialState()
+        m0.ambient = m0.diffuse = (1.0, 1.0, 1.0)  # rcColor4f(1, 1, 1, 1) at context creation
+        m0.specular = (0.0, 0.0, 0.0)
+        self.objects: dict[int, MaterialState] = {0: m0}
+        self.current = 0
+        self.color = (1.0, 1.0, 1.0, 1.0)
+
+    @property
+    def cur(self) -> MaterialState:
+        return self.objects[self.current]
+
+    def lowest_free(self) -> int:
+        name = 1
+        while name in self.objects:
+            name += 1
+        return name
+
+
+def bind(ctx, name: int) -> None:
+    mt = ctx.materials
+    if not 0 <= name < MATERIAL_COUNT:
+        raise RCError(RC_OUT_OF_MEMORY, f"material name {name}: at most {MATERIAL_COUNT - 1}")
+    if name not in mt.objects:
+        mt.objects[name] = mt.cur.copy()
+    mt.current = name
+    ctx.textures.on_bind_material(mt.objects[name])
+
+
+@api
+def rcBindMaterial(ctx, material) -> None:
+    bind(ctx, args.enum(material, "material"))
+
+
+@api(on_error=lambda n, *a: [])
+def rcGenMaterials(ctx, n, materials=None) -> list[int]:
+    n = args.integer(n, "n")
+    if n < 0:
+        raise invalid_value(f"n = {n}")
+    mt = ctx.materials
+    names, taken = [], set(mt.objects)
+    name = 1
+    while len(names) < n:
+        while name in taken:
+            name += 1
+        if name >= MATERIAL_COUNT:
+            raise RCError(RC_OUT_OF_MEMORY, f"only {MATERIAL_COUNT} material names")
+        names.append(name)
+        taken.add(name)
+    for name in names:
+        mt.objects[name] = mt.cur.copy()
+    if materials is not None:
+        args.out(materials, np.array(names, dtype=np.int64))
+    return names
+
+
+@api
+def rcDeleteMaterials(ctx, n, materials) -> None:
+    n = args.integer(n, "n")
+    if n < 0:
+        raise invalid_value(f"n = {n}")
+    if n == 0:
+        return
+    if materials is None:
+        raise invalid_value("materials is NULL")
+    names = [args.enum(m, "material") for m in list(materials)[:n]]
+    if len(names) < n:
+        raise invalid_value(f"materials has {len(names)} names, n = {n}")
+    mt = ctx.materials
+    for name in names:
+        if name != 0 and name in mt.objects:
+            del mt.objects[name]
+            if mt.current == name:
+                bind(ctx, 0)
+
+
+@api(on_error=0)
+def rcIsMaterial(ctx, material) -> int:
+    return int(args.enum(material, "material") in ctx.materials.objects)
+
+
+def _face(face, accepted=(RC_FRONT_AND_BACK,)) -> None:
+    face = args.enum(face, "face")
+    if face not in accepted:
+        raise invalid_enum(f"face {face:#x}: rcMaterial takes RC_FRONT_AND_BACK only"
+                           if len(accepted) == 1 else f"face {face:#x}")
+
+
+def _set_scalar(m: MaterialState, pname: int, value: float) -> None:
+    if pname in (RC_SHININESS, RC_SPECULAR_LEVEL) and value < 0:
+        raise invalid_value(f"material parameter {pname:#x} = {value}: must be >= 0")
+    setattr(m, SCALAR_PNAMES[pname], float(value))
+
+
+def _materialf(ctx, face, pname, value: float) -> None:
+    _face(face)
+    pname = args.enum(pname, "pname")
+    if pname not in SCALAR_PNAMES:
+        raise invalid_enum(f"scalar material parameter {pname:#x}")
+    _set_scalar(ctx.materials.cur, pname, value)
+
+
+@api
+def rcMaterialf(ctx, face, pname, param) -> None:
+    _materialf(ctx, face, pname, args.number(param, "param"))
+
+
+@api
+def rcMaterialx(ctx, face, pname, param) -> None:
+    _materialf(ctx, face, pname, args.fixed(param, "param"))
+
+
+def _materialv(ctx, face, pname, params, kind: str) -> None:
+    _face(face)
+    pname = args.enum(pname, "pname")
+    m = ctx.materials.cur
+    if pname in COLOR_PNAMES:
+        rgb = tuple(float(v) for v in args.values(params, 3, kind))
+        for attr in COLOR_PNAMES[pname]:
+            setattr(m, attr, rgb)
+    elif pname == RC_EMISSION:
+        args.values(params, 3, kind)  # accepted and ignored
+    elif pname in SCALAR_PNAMES:
+        _set_scalar(m, pname, float(args.values(params, 1, kind)[0]))
+    else:
+        raise invalid_enum(f"material parameter {pname:#x}")
+
+
+@api
+def rcMaterialfv(ctx, face, pname, params) -> None:
+    _materialv(ctx, face, pname, params, "f")
+
+
+@api
+def rcMaterialxv(ctx, face, pname, params) -> None:
+    _materialv(ctx, face, pname, params, "x")
+
+
+def material_values(ctx, face, pname) -> tuple[np.ndarray, bool]:
+    """(values, is_colour) of rcGetMaterial*."""
+    _face(face, (RC_FRONT, RC_BACK, RC_FRONT_AND_BACK))
+    pname = args.enum(pname, "pname")
+    m = ctx.materials.cur
+    if pname in (RC_AMBIENT, RC_DIFFUSE, RC_SPECULAR):
+        return np.array([*getattr(m, COLOR_PNAMES[pname][0]), 1.0]), True
+    if pname == RC_EMISSION:
+        return np.array([0.0, 0.0, 0.0, 1.0]), True
+    if pname in SCALAR_PNAMES:
+        return np.array([getattr(m, SCALAR_PNAMES[pname])]), False
+    raise invalid_enum(f"material parameter {pname:#x}")
+
+
+@api(on_error=lambda face, pname, params=None: params)
+def rcGetMaterialfv(ctx, face, pname, params=None):
+    v, _ = material_values(ctx, face, pname)
+    return args.out(params, v.astype(np.float32))
+
+
+@api(on_error=lambda face, pname, params=None: params)
+def rcGetMaterialxv(ctx, face, pname, params=None):
+    v, _ = material_values(ctx, face, pname)
+    return args.out(params, args.to_fixed(v))
+
+
+def _color(ctx, rgba) -> None:
+    mt = ctx.materials
+    mt.color = tuple(float(c) for c in rgba)
+    m = mt.cur
+    m.ambient = m.diffuse = tuple(mt.color[:3])
+    m.specular = (0.0, 0.0, 0.0)
+
+
+@api
+def rcColor4f(ctx, red, green, blue, alpha) -> None:
+    _color(ctx, [args.number(c) for c in (red, green, blue, alpha)])
+
+
+@api
+def rcColor4x(ctx, red, green, blue, alpha) -> None:
+    _color(ctx, [args.fixed(c) for c in (red, green, blue, alpha)])
+
+
+@api
+def rcColor4ub(ctx, red, green, blue, alpha) -> None:
+    _color(ctx, [args.ubyte(c) for c in (red, green, blue, alpha)])

@@ -1,0 +1,174 @@
+"""Capabilities, hints and render options (API.md 5, 11): rcEnable / rcDisable /
+rcIsEnabled, rcHint, rcDepthBounce, rcClearColor, rcClear.
+
+Global options (shadows, LOD, ray depth, threshold, background) go to the driver's
+``Options`` at each frame; the three per-primitive RC_USE_* flags are latched into the
+triangles drawn while they are set; RC_TEXTURE_2D / _NORMAL switch the current material's
+texture slots; RC_LIGHTi / RC_LIGHTING the lights.
+"""
+from __future__ import annotations
+
+from rcddk.scene import FLAG_TEXTURE_ALPHA_SHADOW, FLAG_TEXTURE_ONLY, FLAG_TRANSMITTANCE_SHADOW
+
+from . import args
+from .arrays import KINDS
+from .constants import *  # noqa: F401,F403 (the cap tables below name many of them)
+from .constants import (RC_DONT_CARE, RC_FASTEST, RC_FASTEST_AND_NICEST, RC_LIGHT0, RC_LIGHTING,
+                        RC_MATRIX_PALETTE_OES, RC_MIPMAP_HINT, RC_NICEST,
+                        RC_POINT_SIZE_ARRAY_OES, RC_RAYBOUNCE_THRESHOLD_HINT, RC_RENDERING_HINT,
+                        RC_TEXTURE_2D, RC_TEXTURE_2D_NORMAL, RC_THRESHOLD_LEVEL0,
+                        RC_THRESHOLD_LEVEL9, RC_USE_COLOR_SHADOW, RC_USE_SHADOW,
+                        RC_USE_TEXTURE_ALPHA_SHADOW, RC_USE_TEXTURE_ONLY,
+                        RC_USE_TRANSMITTANCE_SHADOW)
+from .entry import api
+from .errors import invalid_enum
+from .materials import DIFFUSE_SLOT, NORMAL_SLOT
+
+MAX_DEPTH_BOUNCE = 14
+PRIMITIVE_FLAGS = {RC_USE_TRANSMITTANCE_SHADOW: FLAG_TRANSMITTANCE_SHADOW,
+                   RC_USE_TEXTURE_ONLY: FLAG_TEXTURE_ONLY,
+                   RC_USE_TEXTURE_ALPHA_SHADOW: FLAG_TEXTURE_ALPHA_SHADOW}
+INERT_CAPS = (RC_ALPHA_TEST, RC_BLEND, RC_COLOR_LOGIC_OP, RC_CLIP_PLANE0, RC_CLIP_PLANE1,  # noqa: F405
+              RC_CLIP_PLANE2, RC_CLIP_PLANE3, RC_CLIP_PLANE4, RC_CLIP_PLANE5,  # noqa: F405
+              RC_COLOR_MATERIAL, RC_CULL_FACE, RC_DEPTH_TEST, RC_DITHER, RC_FOG,  # noqa: F405
+              RC_LINE_SMOOTH, RC_MULTISAMPLE, RC_NORMALIZE, RC_POINT_SMOOTH,  # noqa: F405
+              RC_POINT_SPRITE_OES, RC_POLYGON_OFFSET_FILL, RC_RESCALE_NORMAL,  # noqa: F405
+              RC_SAMPLE_ALPHA_TO_COVERAGE, RC_SAMPLE_ALPHA_TO_ONE, RC_SAMPLE_COVERAGE,  # noqa: F405
+              RC_SCISSOR_TEST, RC_STENCIL_TEST)  # noqa: F405
+INERT_HINTS = (RC_FOG_HINT, RC_GENERATE_MIPMAP_HINT, RC_LINE_SMOOTH_HINT,  # noqa: F405
+               RC_PERSPECTIVE_CORRECTION_HINT, RC_POINT_SMOOTH_HINT)  # noqa: F405
+RENDERING_MODES = {RC_DONT_CARE: (0, 0, 0), RC_FASTEST: (0, 1, 16), RC_NICEST: (1, 0, 0),
+                   RC_FASTEST_AND_NICEST: (1, 1, 16)}  # super-sampling, adaptive, size
+
+
+class OptionState:
+    def __init__(self) -> None:
+        self.shadow = True
+        self.color_shadow = True
+        self.primitive_flags = 0
+        self.lod = True
+        self.threshold_weight = 0.0
+        self.rendering = RENDERING_MODES[RC_DONT_CARE]
+        self.depth_bounce = 10
+        self.clear_color = (0.0, 0.0, 0.0, 0.0)
+
+
+def _set_cap(ctx, cap, on: bool) -> None:
+    cap = args.enum(cap, "cap")
+    o = ctx.options
+    if RC_LIGHT0 <= cap < RC_LIGHT0 + 8:
+        ctx.lights.enable(cap - RC_LIGHT0, on)
+    elif cap == RC_LIGHTING:
+        ctx.lights.lighting = on
+    elif cap == RC_TEXTURE_2D:
+        ctx.materials.cur.slots[DIFFUSE_SLOT].enabled = on
+    elif cap == RC_TEXTURE_2D_NORMAL:
+        ctx.materials.cur.slots[NORMAL_SLOT].enabled = on
+    elif cap == RC_USE_SHADOW:
+        o.shadow = on
+    elif cap == RC_USE_COLOR_SHADOW:
+        o.color_shadow = on
+    elif cap in PRIMITIVE_FLAGS:
+        o.primitive_flags = (o.primitive_flags | PRIMITIVE_FLAGS[cap]) if on else \
+            (o.primitive_flags & ~PRIMITIVE_FLAGS[cap])
+    elif cap == RC_MATRIX_PALETTE_OES:
+        ctx.matrices.palette_enabled = on
+        ctx.matrices.palette_index = 0
+    elif cap in INERT_CAPS:
+        pass
+    else:
+        raise invalid_enum(f"capability {cap:#x}")
+
+
+@api
+def rcEnable(ctx, cap) -> None:
+    _set_cap(ctx, cap, True)
+
+
+@api
+def rcDisable(ctx, cap) -> None:
+    _set_cap(ctx, cap, False)
+
+
+def cap_state(ctx, cap: int) -> bool | None:
+    """The state of a cap rcIsEnabled knows; None if unknown."""
+    o = ctx.options
+    if RC_LIGHT0 <= cap < RC_LIGHT0 + 8:
+        return (cap - RC_LIGHT0) in ctx.lights.enabled_order
+    if cap == RC_LIGHTING:
+        return ctx.lights.lighting
+    if cap == RC_TEXTURE_2D:
+        return ctx.materials.cur.slots[DIFFUSE_SLOT].enabled
+    if cap == RC_TEXTURE_2D_NORMAL:
+        return ctx.materials.cur.slots[NORMAL_SLOT].enabled
+    if cap == RC_USE_SHADOW:
+        return o.shadow
+    if cap == RC_USE_COLOR_SHADOW:
+        return o.color_shadow
+    if cap in PRIMITIVE_FLAGS:
+        return bool(o.primitive_flags & PRIMITIVE_FLAGS[cap])
+    if cap == RC_MATRIX_PALETTE_OES:
+        return ctx.matrices.palette_enabled
+    if cap in KINDS:
+        return ctx.arrays[cap].enabled
+    if cap in INERT_CAPS or cap == RC_POINT_SIZE_ARRAY_OES:
+        return False
+    return None
+
+
+@api(on_error=0)
+def rcIsEnabled(ctx, cap) -> int:
+    cap = args.enum(cap, "cap")
+    state = cap_state(ctx, cap)
+    if state is None:
+        raise invalid_enum(f"capability {cap:#x}")
+    return int(state)
+
+
+@api
+def rcHint(ctx, target, mode) -> None:
+    target, mode = args.enum(target, "target"), args.enum(mode, "mode")
+    o = ctx.options
+    if target == RC_MIPMAP_HINT:
+        if mode in (RC_DONT_CARE, RC_FASTEST):
+            o.lod = True
+        elif mode == RC_NICEST:
+            o.lod = False
+        else:
+            raise invalid_enum(f"RC_MIPMAP_HINT mode {mode:#x}")
+    elif target == RC_RAYBOUNCE_THRESHOLD_HINT:
+        if mode == RC_DONT_CARE:
+            o.threshold_weight = 0.0
+        elif RC_THRESHOLD_LEVEL0 <= mode <= RC_THRESHOLD_LEVEL9:
+            o.threshold_weight = (mode - RC_THRESHOLD_LEVEL0 + 1) * 0.01
+        else:
+            raise invalid_enum(f"RC_RAYBOUNCE_THRESHOLD_HINT mode {mode:#x}")
+    elif target == RC_RENDERING_HINT:
+        if mode not in RENDERING_MODES:
+            raise invalid_enum(f"RC_RENDERING_HINT mode {mode:#x}")
+        o.rendering = RENDERING_MODES[mode]
+    elif target in INERT_HINTS:
+        pass
+    else:
+        raise invalid_enum(f"hint target {target:#x}")
+
+
+@api
+def rcDepthBounce(ctx, value) -> None:
+    ctx.options.depth_bounce = max(0, min(MAX_DEPTH_BOUNCE, args.integer(value, "value")))
+
+
+@api
+def rcClearColor(ctx, red, green, blue, alpha) -> None:
+    ctx.options.clear_color = tuple(args.number(c) for c in (red, green, blue, alpha))
+
+
+@api
+def rcClearColorx(ctx, red, green, blue, alpha) -> None:
+    ctx.options.clear_color = tuple(args.fixed(c) for c in (red, green, blue, alpha))
+
+
+@api
+def rcClear(ctx, mask) -> None:
+    """A no-op, as in the vendor code: every frame starts from the background."""
+    args.integer(mask, "mask")

@@ -1,0 +1,295 @@
+"""Textures (API.md 3): objects with an image and its generated mip chain, applied
+through the diffuse / normal-map slots of the current material.
+
+``rcBindTexture`` makes a texture current (the target of ``rcTexImage2D``) and attaches
+it to the slot of the current material; a slot shows its texture when enabled with
+``rcEnable(RC_TEXTURE_2D / RC_TEXTURE_2D_NORMAL)`` and the texture has an image. Wrap modes
+belong to the material's slot; GENERATE_MIPMAP and the (inert) filters are global.
+Deleting a name frees it; materials that use the object keep it alive.
+Texels are kept as (H, W, 4) uint8 RGBA levels; ``rcddk.textures`` tiles them into device
+memory when a frame needs them.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import args
+from .buffers import raw_bytes
+from .constants import (RC_BYTE, RC_CLAMP_TO_EDGE, RC_GENERATE_MIPMAP, RC_LINEAR,
+                        RC_MIRRORED_REPEAT, RC_NEAREST_MIPMAP_LINEAR, RC_REPEAT, RC_RGB, RC_RGBA,
+                        RC_SHORT, RC_TEXTURE_2D, RC_TEXTURE_2D_NORMAL, RC_TEXTURE_MAG_FILTER,
+                        RC_TEXTURE_MIN_FILTER, RC_TEXTURE_WRAP_S, RC_TEXTURE_WRAP_T,
+                        RC_UNSIGNED_BYTE, RC_UNSIGNED_SHORT)
+from .entry import api
+from .errors import invalid_enum, invalid_operation, invalid_value
+from .materials import DIFFUSE_SLOT, NORMAL_SLOT
+
+TARGET_SLOTS = {RC_TEXTURE_2D: DIFFUSE_SLOT, RC_TEXTURE_2D_NORMAL: NORMAL_SLOT}
+WRAPS = (RC_REPEAT, RC_CLAMP_TO_EDGE, RC_MIRRORED_REPEAT)
+MIN_SIZE, MAX_SIZE = 16, 1024
+
+
+class TextureObject:
+    def __init__(self, name: int) -> None:
+        self.name = name
+        self.levels: list[np.ndarray] | None = None  # (H, W, 4) uint8 RGBA, level 0 first
+        self.version = 0  # bumped at every upload: the device copy is redone
+
+    @property
+    def has_image(self) -> bool:
+        return self.levels is not None
+
+    @property
+    def size(self) -> tuple[int, int]:
+        h, w = self.levels[0].shape[:2]
+        return w, h
+
+
+class TextureState:
+    def __init__(self) -> None:
+        self.objects: dict[int, TextureObject] = {0: TextureObject(0)}
+        self.current = self.objects[0]
+        self.generate_mipmap = True
+        self.min_filter = RC_NEAREST_MIPMAP_LINEAR
+        self.mag_filter = RC_LINEAR
+        self.alpha = 16
+
+    def on_bind_material(self, m) -> None:
+        """rcBindMaterial: the current texture becomes the material's diffuse texture."""
+        t = m.slots[DIFFUSE_SLOT].texture
+        self.current = t if t is not None else self.objects[0]
+
+    def lowest_free(self, n: int) -> list[int]:
+        out, name = [], 1
+        while len(out) < n:
+            if name not in self.objects:
+                out.append(name)
+            name += 1
+        return out
+
+
+def mip_chain(level0: np.ndarray) -> list[np.ndarray]:
+    """Level 0 and its 2x2 box-filtered levels (sum >> 2 per byte) down to min side 8."""
+    levels = [level0]
+    while min(levels[-1].shape[:2]) > 8:
+        p = levels[-1].astype(np.uint16)
+        s = p[0::2, 0::2] + p[1::2, 0::2] + p[0::2, 1::2] + p[1::2, 1::2]
+        levels.append((s >> 2).astype(np.uint8))
+    return levels
+
+
+def decode_pixels(raw: np.ndarray, width: int, height: int, fmt: int, type_: int,
+                  alpha: int) -> np.ndarray:
+    """Tightly packed rows -> (H, W, 4) uint8 RGBA; RGB gets ``alpha``; 565 expands."""
+    n = width * height
+    if type_ in (RC_SHORT, RC_UNSIGNED_SHORT):
+        if raw.size < 2 * n:
+            raise invalid_value(f"pixels hold {raw.size} bytes; {width}x{height} RGB565 needs {2 * n}")
+        v = raw[:2 * n].view("<u2").astype(np.uint16)
+        r, g, b = (v >> 11) & 31, (v >> 5) & 63, v & 31
+        rgb = np.stack([(r << 3) | (r >> 2), (g << 2) | (g >> 4), (b << 3) | (b >> 2)], axis=-1)
+        out = np.concatenate([rgb.astype(np.uint8), np.full((n, 1), alpha, np.uint8)], axis=1)
+    else:
+        comps = 3 if fmt == RC_RGB else 4
+        if raw.size < comps * n:
+            raise invalid_value(f"pixels hold {raw.size} bytes; {width}x{height} needs {comps * n}")
+        px = raw[:comps * n].reshape(n, comps)
+        out = px if comps == 4 else np.concatenate([px, np.full((n, 1), alpha, np.uint8)], axis=1)
+    return np.ascontiguousarray(out.reshape(height, width, 4), dtype=np.uint8)
+
+
+def _target(target) -> int:
+    target = args.enum(target, "target")
+    if target not in TARGET_SLOTS:
+        raise invalid_enum(f"texture target {target:#x}")
+    return target
+
+
+@api
+def rcBindTexture(ctx, target, texture) -> None:
+    slot = TARGET_SLOTS[_target(target)]
+    name = args.enum(texture, "texture")
+    if name < 0 or name > 0xFFFFFFFF:
+        raise invalid_value(f"texture name {name}")
+    ts = ctx.textures
+    obj = ts.objects.get(name)
+    if obj is None:
+        obj = ts.objects[name] = TextureObject(name)
+    ts.current = obj
+    ctx.materials.cur.slots[slot].texture = None if name == 0 else obj
+
+
+@api(on_error=lambda n, *a: [])
+def rcGenTextures(ctx, n, textures=None) -> list[int]:
+    n = args.integer(n, "n")
+    if n < 0:
+        raise invalid_value(f"n = {n}")
+    names = ctx.textures.lowest_free(n)
+    for name in names:
+        ctx.textures.objects[name] = TextureObject(name)
+    if textures is not None:
+        args.out(textures, np.array(names, dtype=np.int64))
+    return names
+
+
+@api
+def rcDeleteTextures(ctx, n, textures) -> None:
+    n = args.integer(n, "n")
+    if n < 0:
+        raise invalid_value(f"n = {n}")
+    if n == 0:
+        return
+    if textures is None:
+        raise invalid_value("textures is NULL")
+    names = [args.enum(t, "texture") for t in list(textures)[:n]]
+    if len(names) < n:
+        raise invalid_value(f"textures has {len(names)} names, n = {n}")
+    ts = ctx.textures
+    for name in names:
+        if name != 0 and name in ts.objects:
+            obj = ts.objects.pop(name)
+            if ts.current is obj:
+                ts.current = ts.objects[0]
+
+
+@api(on_error=0)
+def rcIsTexture(ctx, texture) -> int:
+    return int(args.enum(texture, "texture") in ctx.textures.objects)
+
+
+def _is_pow2(v: int) -> bool:
+    return v > 0 and v & (v - 1) == 0
+
+
+@api
+def rcTexImage2D(ctx, target, level, internalformat, width, height, border, format, type,
+                 pixels) -> None:
+    _target(target)
+    fmt = args.enum(format, "format")
+    level, ifmt = args.integer(level, "level"), args.integer(internalformat, "internalformat")
+    width, height = args.integer(width, "width"), args.integer(height, "height")
+    border, type_ = args.integer(border, "border"), args.enum(type, "type")
+    if fmt not in (RC_RGB, RC_RGBA):
+        raise invalid_enum(f"texture format {fmt:#x}: RC_RGB or RC_RGBA")
+    if ifmt not in (RC_RGB, RC_RGBA):
+        raise invalid_value(f"internalformat {ifmt:#x}: RC_RGB or RC_RGBA")
+    if ifmt != fmt:
+        raise invalid_operation("internalformat differs from format")
+    if border != 0 or level != 0 or width <= 0 or height <= 0:
+        raise invalid_value(f"level {level}, border {border}, size {width}x{height}: level 0 "
+                            "(mipmaps are generated), border 0, positive size")
+    if not (_is_pow2(width) and _is_pow2(height) and MIN_SIZE <= width <= MAX_SIZE
+            and MIN_SIZE <= height <= MAX_SIZE):
+        raise invalid_value(f"texture size {width}x{height}: powers of two, {MIN_SIZE}..{MAX_SIZE}")
+    if type_ not in (RC_BYTE, RC_UNSIGNED_BYTE) and not (
+            fmt == RC_RGB and type_ in (RC_SHORT, RC_UNSIGNED_SHORT)):
+        raise invalid_enum(f"texel type {type_:#x}: RC_UNSIGNED_BYTE / RC_BYTE, or RC_SHORT / "
+                           "RC_UNSIGNED_SHORT (RGB565) with RC_RGB")
+    ts = ctx.textures
+    if pixels is None:
+        image = np.zeros((height, width, 4), np.uint8)
+        if fmt == RC_RGB:
+            image[..., 3] = ts.alpha
+    else:
+        image = decode_pixels(raw_bytes(pixels, "pixels"), width, height, fmt, type_, ts.alpha)
+    obj = ts.current
+    obj.levels = mip_chain(image) if ts.generate_mipmap else [image]
+    obj.version += 1
+
+
+@api
+def rcTexSubImage2D(ctx, *a) -> None:
+    raise invalid_operation("rcTexSubImage2D is not implemented (vendor API)")
+
+
+@api
+def rcTextureAlpha(ctx, value) -> None:
+    ctx.textures.alpha = args.enum(value, "value") & 0xFF
+
+
+def _tex_parameter(ctx, target, pname, value: int) -> None:
+    slot = ctx.materials.cur.slots[TARGET_SLOTS[_target(target)]]
+    pname = args.enum(pname, "pname")
+    if pname in (RC_TEXTURE_WRAP_S, RC_TEXTURE_WRAP_T):
+        if value not in WRAPS:
+            raise invalid_enum(f"wrap mode {value:#x}")
+        if pname == RC_TEXTURE_WRAP_S:
+            slot.wrap_s = value
+        else:
+            slot.wrap_t = value
+    elif pname == RC_GENERATE_MIPMAP:
+        ctx.textures.generate_mipmap = value != 0
+    elif pname == RC_TEXTURE_MIN_FILTER:
+        ctx.textures.min_filter = value
+    elif pname == RC_TEXTURE_MAG_FILTER:
+        ctx.textures.mag_filter = value
+    else:
+        raise invalid_enum(f"texture parameter {pname:#x}")
+
+
+def _float_param(v) -> int:
+    v = args.number(v, "param")
+    if not np.isfinite(v):
+        raise invalid_value(f"texture parameter value {v}")
+    return int(v)
+
+
+@api
+def rcTexParameterf(ctx, target, pname, param) -> None:
+    _tex_parameter(ctx, target, pname, _float_param(param))
+
+
+@api
+def rcTexParameteri(ctx, target, pname, param) -> None:
+    _tex_parameter(ctx, target, pname, args.integer(param, "param"))
+
+
+@api
+def rcTexParameterx(ctx, target, pname, param) -> None:
+    _tex_parameter(ctx, target, pname, args.int32(args.integer(param, "param")))
+
+
+@api
+def rcTexParameterfv(ctx, target, pname, params) -> None:
+    _tex_parameter(ctx, target, pname, _float_param(float(args.values(params, 1, "f")[0])))
+
+
+@api
+def rcTexParameteriv(ctx, target, pname, params) -> None:
+    _tex_parameter(ctx, target, pname, int(args.values(params, 1, "i")[0]))
+
+
+@api
+def rcTexParameterxv(ctx, target, pname, params) -> None:
+    _tex_parameter(ctx, target, pname, int(args.values(params, 1, "i")[0]))
+
+
+def tex_parameter_value(ctx, target, pname) -> int:
+    slot = ctx.materials.cur.slots[TARGET_SLOTS[_target(target)]]
+    pname = args.enum(pname, "pname")
+    if pname == RC_TEXTURE_WRAP_S:
+        return slot.wrap_s
+    if pname == RC_TEXTURE_WRAP_T:
+        return slot.wrap_t
+    if pname == RC_GENERATE_MIPMAP:
+        return int(ctx.textures.generate_mipmap)
+    if pname == RC_TEXTURE_MIN_FILTER:
+        return ctx.textures.min_filter
+    if pname == RC_TEXTURE_MAG_FILTER:
+        return ctx.textures.mag_filter
+    raise invalid_enum(f"texture parameter {pname:#x}")
+
+
+@api(on_error=lambda target, pname, params=None: params)
+def rcGetTexParameterfv(ctx, target, pname, params=None):
+    return args.out(params, np.array([tex_parameter_value(ctx, target, pname)], dtype=np.float32))
+
+
+@api(on_error=lambda target, pname, params=None: params)
+def rcGetTexParameteriv(ctx, target, pname, params=None):
+    return args.out(params, np.array([tex_parameter_value(ctx, target, pname)], dtype=np.int32))
+
+
+@api(on_error=lambda target, pname, params=None: params)
+def rcGetTexParameterxv(ctx, target, pname, params=None):
+    return args.out(params, np.array([tex_parameter_value(ctx, target, pname)], dtype=np.int32))
