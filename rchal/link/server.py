@@ -166,11 +166,7 @@ class LinkServer:
             return
         req, future, _ = self._running
         self._running = None
-        try:
-            kind, reason, payload = future.result()
-        except Exception as e:  # a bug in _execute itself: still answer, never hang the host
-            kind, reason, payload = Kind.NACK, Nack.DEVICE_ERROR, f"{type(e).__name__}: {e}".encode()
-        self._answer(req, kind, reason, payload, cache=True)
+        self._answer(req, *future.result(), cache=True)
 
     def _abandon(self) -> None:
         """Stop waiting for the running call (cancels a WAIT_IRQ), let it end, drop the worker."""
