@@ -3,37 +3,53 @@
 Models the handshake of HARDWARE.md section 3: a host write covering CONTROL+0x3C with the
 start bit set latches the registers, clears end, renders the frame from what memory and
 registers say into framebuffer_0, then sets end, the interrupt status bits thread_end and
-fb_write_done, REPORT (tick_count, ray counts) and the SIMX counters. The frame runs
+fb_write_done, REPORT (tick_count, ray_count[6]) and the SIMX counters. The frame runs
 synchronously inside the write, as the vendor emulator does, so a host that polls end sees it.
-A malformed image or register set ends the frame with SIMX.error_code and end set; nothing
-raises into the host and nothing outside device memory is touched.
+A malformed image or register set ends the frame with SIMX.error_code (the first error
+since the host last cleared it) and end set; nothing raises into the host and nothing
+outside device memory is touched.
+Precision (DESIGN 6): SIMX.variant 0 f24 (the records' values, float32 arithmetic) and
+1 f64 (the same values, float64 arithmetic, the reference) run the same kernels compiled
+for two dtypes; 2 f24x and 3 f32 are not implemented yet and, like any other code, end the
+frame with error 9 (bad register value) at the variant register.
 Does not model: interrupts (the DDK never enables them), sw_reset, cache_clear, multiple
-cores, the DMA engine.
+cores, the DMA engine, SIMX.force_full (every unit already runs when the frame needs it).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from rchal.spec.records import FRAMEBUFFER_PACKING
-from rchal.spec.registers import CONFIG, CONTROL, OPTION, REPORT, SIMX, VARIANTS, Block
+from rchal.spec.registers import AST, CONFIG, CONTROL, OPTION, REPORT, SIMX, VARIANTS, Block
 from .memory import DEFAULT_SIZE, DeviceMemory
-from .pipeline import N_COUNTERS, TILE, render_frame
+from .pipeline import (C_ERR, C_ERR_ADDR, C_NAN, C_NODES, C_PIXELS, C_RAY, C_TEXELS, C_TRIS,
+                       FP_BG, FP_CA_END, FP_CA_START, FP_CA_W, FP_THRESHOLD, FP_TMIN, IP_BOUNCE,
+                       IP_CAM_ATTEN, IP_COLOR_SHADOW, IP_H, IP_LOD, IP_NORMAL_MAP, IP_SHADOW,
+                       IP_SHIFTS, IP_STRIDE, IP_W, IP_WATCHDOG, N_COUNTERS, N_FP, N_IP, TILE,
+                       render_frame)
 from .regfile import RegisterFile
 from .scene import MalformedImage, SceneDecoder, decode_lights, decode_materials
+from .texcache import TextureCache
 
 CONTROL_WORD = (CONTROL.base + CONTROL.field("start").offset) // 4
 START_BIT = 1 << CONTROL.field("start").lsb
 MAX_RESOLUTION = 2048
 DEFAULT_WATCHDOG = 1 << 20
-ERR_MEMORY, ERR_RESOLUTION, ERR_REGISTER = 1, 8, 9
+T_MIN_EMULATOR = 2.0 ** -26
+ERR_MEMORY, ERR_RESOLUTION, ERR_REGISTER, ERR_SATURATED = 1, 8, 9, 10
+U32_MAX = 0xFFFFFFFF
+VARIANT_DTYPES = {0: np.float32, 1: np.float64}
+"""Implemented SIMX.variant codes and the float type of their arithmetic."""
 
-TICKS_PER_NODE, TICKS_PER_TRIANGLE, TICKS_PER_PIXEL = 1, 2, 4
-"""Cost model of REPORT.tick_count: one tick per node step, two per triangle test, four per
-pixel for generation, shading and the write (a monotone figure, not a cycle-exact count)."""
+TICKS_PER_PIXEL, TICKS_PER_RAY, TICKS_PER_NODE, TICKS_PER_TRIANGLE, TICKS_PER_TEXEL = 4, 8, 1, 2, 1
+"""Cost model of REPORT.tick_count (a monotone figure, not a cycle-exact count): 4 ticks per
+pixel (generation and write), 8 per ray of any kind (setup, hit point, shading of its hit),
+1 per kd-node step, 2 per triangle test, 1 per texel read."""
 
 
-def _f24(regs: RegisterFile, block: Block, name: str) -> float:
-    return float(block.unpack(regs.block_words(block))[name])
+def _sat(v: int) -> int:
+    """Counters saturate at 2^32 - 1; they never wrap."""
+    return int(min(max(int(v), 0), U32_MAX))
 
 
 class Device:
@@ -43,6 +59,7 @@ class Device:
         self.regs = RegisterFile()
         self.mem = DeviceMemory(memory_bytes)
         self.decoder = SceneDecoder(self.mem)
+        self.textures = TextureCache(self.mem)
         self.frames = 0
         if precision not in VARIANTS:
             raise ValueError(f"precision {precision!r}: expected one of {', '.join(VARIANTS)}")
@@ -79,7 +96,7 @@ class Device:
     def _error(self, code: int, address: int) -> None:
         if self.regs.get(SIMX, "error_code") == 0:
             self.regs.set(SIMX, "error_code", code)
-            self.regs.set(SIMX, "error_address", address & 0xFFFFFFFF)
+            self.regs.set(SIMX, "error_address", int(address) & U32_MAX)
 
     def run_frame(self) -> None:
         """Render one frame from the latched registers; always ends with END set."""
@@ -91,20 +108,32 @@ class Device:
         except MalformedImage as e:
             self._error(e.code, e.address)
         self.frames += 1
-        ticks = int(counters[0]) * TICKS_PER_NODE + int(counters[1]) * TICKS_PER_TRIANGLE \
-            + int(counters[2]) * TICKS_PER_PIXEL
-        regs.set(REPORT, "tick_count", min(ticks, 0xFFFFFFFF))
+        rays = counters[C_RAY:C_RAY + 6]
+        ticks = (int(counters[C_PIXELS]) * TICKS_PER_PIXEL + int(rays.sum()) * TICKS_PER_RAY
+                 + int(counters[C_NODES]) * TICKS_PER_NODE + int(counters[C_TRIS]) * TICKS_PER_TRIANGLE
+                 + int(counters[C_TEXELS]) * TICKS_PER_TEXEL)
+        regs.set(REPORT, "tick_count", _sat(ticks))
         regs.set(REPORT, "frame_write_address", regs.get(CONFIG, "framebuffer_0"))
-        regs.set(REPORT, "ray_count_0", min(int(counters[2]), 0xFFFFFFFF))
-        regs.set(SIMX, "node_visits", min(int(counters[0]), 0xFFFFFFFF))
-        regs.set(SIMX, "triangle_tests", min(int(counters[1]), 0xFFFFFFFF))
-        regs.set(SIMX, "frame_count", self.frames & 0xFFFFFFFF)
+        for k in range(6):
+            regs.set(REPORT, f"ray_count_{k}", _sat(rays[k]))
+        regs.set(SIMX, "node_visits", _sat(counters[C_NODES]))
+        regs.set(SIMX, "triangle_tests", _sat(counters[C_TRIS]))
+        regs.set(SIMX, "texel_fetches", _sat(counters[C_TEXELS]))
+        regs.set(SIMX, "shadow_rays", _sat(rays[1] + rays[4]))
+        regs.set(SIMX, "secondary_rays", _sat(rays[2] + rays[3] + rays[5]))
+        regs.set(SIMX, "frame_count", self.frames & U32_MAX)
         regs.set(CONTROL, "thread_end", 1)
         regs.set(CONTROL, "fb_write_done", 1)
         regs.set(CONTROL, "end", 1)
 
     def _render(self) -> np.ndarray:
         regs = self.regs
+        variant = int(regs.get(SIMX, "variant"))
+        if variant not in VARIANT_DTYPES:
+            raise MalformedImage(ERR_REGISTER, SIMX.addr("variant"),
+                                 f"variant {variant}: implemented are "
+                                 + ", ".join(f"{k} {VARIANTS[k]}" for k in VARIANT_DTYPES))
+        ft = VARIANT_DTYPES[variant]
         ctl = CONTROL.unpack(regs.block_words(CONTROL))
         opt = OPTION.unpack(regs.block_words(OPTION))
         w, h, stride = int(ctl["width"]), int(ctl["height"]), int(ctl["fb_stride"])
@@ -117,26 +146,38 @@ class Device:
             raise MalformedImage(ERR_MEMORY, fb_addr, "framebuffer outside device memory")
         scene = self.decoder.decode(regs)
         n_lights = max(1, min(8, int(opt["light_number"])))
-        materials, _texwords = decode_materials(regs)
+        materials, texwords = decode_materials(regs)
         lights = decode_lights(regs, n_lights)
+        tex_table, tex_data = self.textures.frame_tables(texwords, scene.used_materials,
+                                                         int(regs.get(CONFIG, "texture")))
         cam = np.array([opt[k] for k in (
             "eye_x", "eye_y", "eye_z", "basis0_x", "basis0_y", "basis0_z",
             "basis1_x", "basis1_y", "basis1_z", "basis2_x", "basis2_y", "basis2_z", "distance")]
-            + [ctl["pixel_size_x"], ctl["pixel_size_y"], ctl["start_x"], ctl["start_y"]],
-            dtype=np.float32)
-        background = np.array([ctl["background_r"], ctl["background_g"], ctl["background_b"]],
-                              dtype=np.float32)
-        shifts = np.array(FRAMEBUFFER_PACKING[int(opt["rgba_mode"])], dtype=np.uint32)
-        watchdog = int(regs.get(SIMX, "watchdog")) or DEFAULT_WATCHDOG
+            + [ctl["pixel_size_x"], ctl["pixel_size_y"], ctl["start_x"], ctl["start_y"]], dtype=ft)
+        fp = np.zeros(N_FP, dtype=ft)
+        fp[FP_BG:FP_BG + 3] = [ctl["background_r"], ctl["background_g"], ctl["background_b"]]
+        fp[FP_THRESHOLD] = opt["threshold_weight"]
+        min_dist = float(AST.unpack(regs.block_words(AST))["min_dist"])
+        fp[FP_TMIN] = min_dist if min_dist > 0 else T_MIN_EMULATOR
+        fp[FP_CA_START], fp[FP_CA_END] = opt["camera_atten_start"], opt["camera_atten_end"]
+        fp[FP_CA_W:FP_CA_W + 3] = [opt["camera_atten_w0"], opt["camera_atten_w1"], opt["camera_atten_w2"]]
+        ip = np.zeros(N_IP, dtype=np.int64)
+        ip[IP_W], ip[IP_H], ip[IP_STRIDE] = w, h, stride
+        ip[IP_SHADOW], ip[IP_COLOR_SHADOW] = opt["shadow"], opt["color_shadow"]
+        ip[IP_LOD], ip[IP_NORMAL_MAP] = opt["lod"], opt["normal_map"]
+        ip[IP_BOUNCE], ip[IP_CAM_ATTEN] = opt["ray_bounce"], opt["camera_atten"]
+        ip[IP_WATCHDOG] = int(regs.get(SIMX, "watchdog")) or DEFAULT_WATCHDOG
+        ip[IP_SHIFTS:IP_SHIFTS + 3] = FRAMEBUFFER_PACKING[int(opt["rgba_mode"])][:3]
+        shade = (materials.astype(ft), lights.astype(ft), scene.transmit.astype(ft), tex_table, tex_data)
         tiles = ((w + TILE - 1) // TILE) * ((h + TILE - 1) // TILE)
         tile_counters = np.zeros((tiles, N_COUNTERS), dtype=np.int64)
         fb = self.mem.words[fb_addr // 4: fb_addr // 4 + fb_bytes // 4]
-        render_frame(w, h, cam, background, scene.groups, scene.node_split, scene.node_index,
-                     scene.node_axis, scene.lists, scene.tri, scene.tri_axis, scene.tri_mat,
-                     scene.info_n, materials, lights, watchdog, fb, stride, shifts, tile_counters)
+        render_frame(cam, fp, ip, scene.kernel_tuple(ft), shade, fb, tile_counters)
         self.mem.generation[fb_addr >> 16:((fb_addr + fb_bytes - 1) >> 16) + 1] += 1
-        err = int(tile_counters[:, 3].max())
-        if err:
-            self._error(err, 0)
+        errs = np.flatnonzero(tile_counters[:, C_ERR])
+        if errs.size:
+            self._error(int(tile_counters[errs[0], C_ERR]), int(tile_counters[errs[0], C_ERR_ADDR]))
         totals = tile_counters.sum(axis=0)
+        if totals[C_NAN]:
+            self._error(ERR_SATURATED, 0)
         return totals

@@ -1,60 +1,331 @@
-"""The frame kernel: every pixel through ray generation, traversal, shading and the write.
+"""The frame kernel: the per-pixel ray state machine over every unit, in parallel tiles.
 
-Models: ALGORITHMS.md 1 and 7 for primary rays: generate, find the closest hit, shade with
-every light slot, write the pixel (6.13: negative -> 0, >= 1 -> 0.99999, byte = floor(256 c)).
-Does not model yet: shadow rays, textures, secondary rays (reflection, refraction).
-Choices: the screen is cut into 16x16 tiles processed in parallel (``prange``); each tile
-keeps its own counters so the parallel loop shares nothing but the framebuffer.
+Models: ALGORITHMS.md 1 and 7 -- per pixel: primary ray (units/raygen), closest hit
+(units/traversal), hit point (units/hitpoint), texture (units/texture), per light a shadow
+ray (units/shadow) and the A/D/S terms (units/shading), the mix of 6.5
+(pixel += W (1 - refr) sum(A + D) + W sum(S), clamped to 1, then refr *= 1 - max(sum S)),
+secondary rays (units/secondary) with the 4-entry per-pixel stack, then the pixel write
+(units/framebuffer). Misses: a primary miss is the background; a secondary miss adds
+W * background (DESIGN 5, not the emulator's drop). Texture-only primitives (6.9
+[inferred]): pixel += W * (texel or diffuse), no light, shadow or secondary ray. Camera
+attenuation (6.11) on primary hits when OPTION.camera_atten is set.
+Does not model: super sampling, adaptive rendering, stereo, per-core scheduling.
+Choices: the screen is cut into 16x16 tiles processed in parallel (prange); each tile
+keeps its own counters and scratch arrays, so the parallel loop shares nothing but the
+framebuffer. (1 - max S) is clamped at 0 so that a strong highlight cannot make the
+transmitted weight negative. A pixel traces at most MAX_RAYS rays (the stack and the depth
+limit already bound it; this is a belt). The first error of a tile and the pixel it came
+from are kept in the tile's counters. Every float is the variant's type: the kernels are
+compiled once per dtype of the arrays passed in (float32 for f24, float64 for f64).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
 
+from .units.jit import helper, kernel
+
+from .units.framebuffer import pack
+from .units.hitpoint import hit_position, mapped_normal, surface
 from .units.raygen import primary_direction, reciprocal
-from .units.shading import M_AMB, M_DIFF, distance_attenuation, light_terms, light_vector, \
-    shading_normal, spot_factor, L_TYPE, TYPE_SPOT
+from .units.secondary import RAY_STACK, SF_COLS, SI_COLS, SI_DEPTH, SI_EXCLUDE, SI_KIND, S_D, \
+    S_O, S_T, S_W, max3, offset_origin, push, reflect, refract
+from .units.shading import L_TYPE, M_AMB, M_DIFF, M_REFL, M_RIDX, M_SPEC, M_TRANS, \
+    TYPE_DIRECTIONAL, TYPE_SPOT, distance_attenuation, light_terms, light_vector, spot_factor
+from .units.shadow import FLAG_TEXTURE_ONLY, transmittance
+from .units.texture import SLOT_DIFFUSE, SLOT_NORMAL, TT_ENABLE, bilinear, nearest, select_level
 from .units.traversal import STACK, closest_hit
 
 TILE = 16
-T_MIN = 2.0 ** -26
 T_MAX = 3.689e19
-N_COUNTERS = 4  # node visits, triangle tests, primary rays, error code (max)
+MAX_RAYS = 256
+
+# counters per tile
+C_NODES, C_TRIS, C_TEXELS, C_RAY, C_PIXELS, C_ERR, C_ERR_ADDR, C_NAN = 0, 1, 2, 3, 9, 10, 11, 12
+N_COUNTERS = 13
+KIND_PRIMARY, KIND_SHADOW, KIND_REFLECTION, KIND_REFRACTION, KIND_TEXTURE_SHADOW, KIND_OTHER = range(6)
+
+# float frame parameters
+FP_BG, FP_THRESHOLD, FP_TMIN, FP_CA_START, FP_CA_END, FP_CA_W = 0, 3, 4, 5, 6, 7
+N_FP = 10
+# integer frame parameters
+IP_W, IP_H, IP_STRIDE, IP_SHADOW, IP_COLOR_SHADOW, IP_LOD, IP_NORMAL_MAP, IP_BOUNCE, \
+    IP_CAM_ATTEN, IP_WATCHDOG, IP_SHIFTS = range(11)
+N_IP = IP_SHIFTS + 3
+
+# scratch vector rows
+(V_O, V_D, V_INV, V_P, V_N, V_L, V_LINV, V_SO, V_AD, V_S, V_TAU, V_COL, V_W, V_REFL, V_REFR,
+ V_UV, V_AMB, V_DIFF, V_RO, V_RD, V_RW, V_TO, V_TD, V_TW) = range(24)
+N_V = 24
 
 
-@njit(cache=True, inline="always")
-def to_byte(c):
-    if c < 0 or c != c:
-        return 0
-    if c >= 1.0:
-        c = 0.99999237
-    return int(c * 256.0)
+@helper
+def _normalise(v):
+    n = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    if n > 0:
+        for i in range(3):
+            v[i] = v[i] / n
+    return n
+
+
+@kernel
+def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shade, v, texel,
+              stk_n, stk_t0, stk_t1, counters):
+    """Shade one hit into v[V_COL]; prepare its children.
+
+    Returns (has reflection child, has refraction child, refraction child's kind, error).
+    The children are in rows V_RO/V_RD/V_RW and V_TO/V_TD/V_TW.
+    """
+    ft = cam.dtype.type
+    tri_mat, tri_flags, info_n, info_uv, info_lod = geo[7], geo[8], geo[9], geo[10], geo[11]
+    materials, lights, tex_table, tex_data = shade[0], shade[1], shade[3], shade[4]
+    o, d, p, n, uv = v[V_O], v[V_D], v[V_P], v[V_N], v[V_UV]
+    col, refl, refr, amb, diff = v[V_COL], v[V_REFL], v[V_REFR], v[V_AMB], v[V_DIFF]
+    one = ft(1.0)
+    zero = ft(0.0)
+    err = 0
+    hit_position(o, d, t, p)
+    mi = tri_mat[prim]
+    mat = materials[mi]
+    flipped = surface(info_n, info_uv, prim, beta, gamma, d, n, uv)
+    # texture: the texel replaces ambient and diffuse
+    trow = tex_table[mi, SLOT_DIFFUSE]
+    textured = trow[TT_ENABLE] != 0
+    alpha = 0
+    if textured:
+        level = select_level(path, info_lod[prim], cam[12], trow, ip[IP_LOD])
+        bilinear(tex_data, trow, level, uv[0], uv[1], texel, counters)
+        for c in range(3):
+            amb[c] = ft(texel[c]) / ft(256.0)
+            diff[c] = amb[c]
+        alpha = texel[3]
+    else:
+        for c in range(3):
+            amb[c] = mat[M_AMB + c]
+            diff[c] = mat[M_DIFF + c]
+    if tri_flags[prim] & FLAG_TEXTURE_ONLY:
+        for c in range(3):
+            col[c] = min(col[c] + w[c] * diff[c], one)
+        return False, False, KIND_REFRACTION, err
+    nrow = tex_table[mi, SLOT_NORMAL]
+    if ip[IP_NORMAL_MAP] and nrow[TT_ENABLE] != 0:
+        level = select_level(path, info_lod[prim], cam[12], nrow, ip[IP_LOD])
+        nearest(tex_data, nrow, level, uv[0], uv[1], texel, counters)
+        flipped = mapped_normal(info_n, prim, texel, d, n)
+    a = mat[M_RIDX]
+    if flipped and a != 0:
+        a = one / a
+    # camera attenuation (fog to the background) on primary hits
+    if kind == KIND_PRIMARY and ip[IP_CAM_ATTEN]:
+        k = one
+        if path > fp[FP_CA_END]:
+            k = zero
+        elif path > fp[FP_CA_START]:
+            den = fp[FP_CA_W] + fp[FP_CA_W + 1] * t + fp[FP_CA_W + 2] * t * t
+            k = one / den if den != 0 else one
+        for c in range(3):
+            col[c] = min(col[c] + w[c] * (one - k) * fp[FP_BG + c], one)
+            w[c] = w[c] * k
+    # colours of the secondary rays (6.6)
+    passthrough = False
+    for c in range(3):
+        refl[c] = zero
+        refr[c] = zero
+    if depth < ip[IP_BOUNCE]:
+        if mat[M_REFL] != 0:
+            for c in range(3):
+                refl[c] = mat[M_REFL] * mat[M_SPEC + c]
+        if mat[M_TRANS] != 0:
+            for c in range(3):
+                refr[c] = mat[M_TRANS]
+        if textured:
+            if alpha != 0:
+                f = one - ft(alpha) / ft(256.0)
+                for c in range(3):
+                    refl[c] *= f
+                    refr[c] *= f
+            else:
+                for c in range(3):
+                    refl[c] = zero
+                    refr[c] = one
+                a = one
+                passthrough = True
+    # lights
+    ad, s, tau, lv, linv, so = v[V_AD], v[V_S], v[V_TAU], v[V_L], v[V_LINV], v[V_SO]
+    for c in range(3):
+        ad[c] = zero
+        s[c] = zero
+    tmin = fp[FP_TMIN]
+    for li in range(lights.shape[0]):
+        light = lights[li]
+        dist = ft(light_vector(light, p, lv))
+        ln = _normalise(lv)
+        typ = light[L_TYPE]
+        if typ == TYPE_DIRECTIONAL:
+            valid = dist >= 0
+        else:
+            valid = (n[0] * lv[0] + n[1] * lv[1] + n[2] * lv[2]) > 0 and ln > 0
+        factor = distance_attenuation(light, dist)
+        if typ == TYPE_SPOT:
+            sf, inside = spot_factor(light, lv)
+            factor *= sf
+            valid = valid and inside
+        if ip[IP_SHADOW]:
+            for c in range(3):
+                tau[c] = one if valid else zero
+            if valid:
+                counters[C_RAY + KIND_SHADOW] += 1
+                offset_origin(p, d, -one, so)
+                reciprocal(lv, linv)
+                e = transmittance(so, lv, linv, tmin, dist, prim, geo, shade, ip[IP_COLOR_SHADOW],
+                                  ip[IP_WATCHDOG], stk_n, stk_t0, stk_t1, tau, texel, counters)
+                if e and not err:
+                    err = e
+        else:
+            for c in range(3):
+                tau[c] = one
+        light_terms(mat, amb, diff, light, n, lv, d, tau, ft(factor), ad, s)
+    # the mix (6.5)
+    for c in range(3):
+        col[c] = min(col[c] + ad[c] * (one - refr[c]) * w[c] + s[c] * w[c], one)
+    m = max(one - max3(s), zero)
+    for c in range(3):
+        refr[c] *= m
+    # children (6.6)
+    has_refl = refl[0] != 0 or refl[1] != 0 or refl[2] != 0
+    has_refr = refr[0] != 0 or refr[1] != 0 or refr[2] != 0
+    if not (has_refl or has_refr) or depth >= ip[IP_BOUNCE]:
+        return False, False, KIND_REFRACTION, err
+    rw, tw = v[V_RW], v[V_TW]
+    for c in range(3):
+        rw[c] = w[c] * refl[c]
+    if has_refr:
+        if refract(d, n, a, v[V_TD]):
+            _normalise(v[V_TD])
+            offset_origin(p, d, one, v[V_TO])
+            for c in range(3):
+                tw[c] = w[c] * refr[c]
+        else:  # total internal reflection: one reflection ray carries both weights
+            has_refr = False
+            has_refl = True
+            for c in range(3):
+                rw[c] = w[c] * (refr[c] + refl[c])
+    if has_refl:
+        reflect(d, n, v[V_RD])
+        _normalise(v[V_RD])
+        offset_origin(p, d, -one, v[V_RO])
+    thr = fp[FP_THRESHOLD]
+    if thr > 0:
+        if has_refl and max3(rw) < thr:
+            has_refl = False
+        if has_refr and max3(tw) < thr:
+            has_refr = False
+    return has_refl, has_refr, KIND_OTHER if passthrough else KIND_REFRACTION, err
+
+
+@helper
+def _load(v, row_o, row_d, row_w):
+    for i in range(3):
+        v[V_O, i] = v[row_o, i]
+        v[V_D, i] = v[row_d, i]
+        v[V_W, i] = v[row_w, i]
+
+
+@kernel
+def trace_pixel(x, y, cam, fp, ip, geo, shade, v, texel, stk_n, stk_t0, stk_t1, sf, si, counters):
+    """Colour of pixel (x, y) into v[V_COL]; returns the first error code (0 none)."""
+    ft = cam.dtype.type
+    o, d, inv, w, col = v[V_O], v[V_D], v[V_INV], v[V_W], v[V_COL]
+    for c in range(3):
+        col[c] = ft(0.0)
+        w[c] = ft(1.0)
+        o[c] = cam[c]
+    primary_direction(cam, x, y, d)
+    depth = 0
+    path = ft(0.0)
+    exclude = -1
+    kind = KIND_PRIMARY
+    sp = 0
+    tmin = fp[FP_TMIN]
+    tmax = ft(T_MAX)
+    err = 0
+    for _ray in range(MAX_RAYS):
+        counters[C_RAY + kind] += 1
+        reciprocal(d, inv)
+        prim, t, b, g, e = closest_hit(o, d, inv, tmin, tmax, exclude, geo, ip[IP_WATCHDOG],
+                                       stk_n, stk_t0, stk_t1, counters)
+        if e and not err:
+            err = e
+        spawned = False
+        if prim < 0:
+            for c in range(3):
+                if kind == KIND_PRIMARY:
+                    col[c] = fp[FP_BG + c]
+                else:
+                    col[c] = min(col[c] + w[c] * fp[FP_BG + c], ft(1.0))
+        else:
+            path = path + t
+            has_refl, has_refr, rkind, e = shade_hit(prim, t, b, g, w, depth, path, kind, cam, fp,
+                                                     ip, geo, shade, v, texel, stk_n, stk_t0,
+                                                     stk_t1, counters)
+            if e and not err:
+                err = e
+            if has_refl or has_refr:
+                spawned = True
+                depth += 1
+                exclude = prim
+                if has_refl and has_refr:
+                    if max3(v[V_TW]) > max3(v[V_RW]):
+                        sp = push(sf, si, sp, v[V_TO], v[V_TD], v[V_TW], path, depth, prim, rkind)
+                        _load(v, V_RO, V_RD, V_RW)
+                        kind = KIND_REFLECTION
+                    else:
+                        sp = push(sf, si, sp, v[V_RO], v[V_RD], v[V_RW], path, depth, prim,
+                                  KIND_REFLECTION)
+                        _load(v, V_TO, V_TD, V_TW)
+                        kind = rkind
+                elif has_refl:
+                    _load(v, V_RO, V_RD, V_RW)
+                    kind = KIND_REFLECTION
+                else:
+                    _load(v, V_TO, V_TD, V_TW)
+                    kind = rkind
+        if not spawned:
+            if sp == 0:
+                break
+            sp -= 1
+            for i in range(3):
+                o[i] = sf[sp, S_O + i]
+                d[i] = sf[sp, S_D + i]
+                w[i] = sf[sp, S_W + i]
+            path = sf[sp, S_T]
+            depth = si[sp, SI_DEPTH]
+            exclude = si[sp, SI_EXCLUDE]
+            kind = si[sp, SI_KIND]
+    return err
 
 
 @njit(cache=True, parallel=True)
-def render_frame(width, height, cam, background, groups, node_split, node_index, node_axis,
-                 lists, tri, tri_axis, tri_mat, info_n, materials, lights, watchdog,
-                 fb, fb_stride, shifts, tile_counters):
-    """Render into ``fb`` (uint32 words of the framebuffer, row stride ``fb_stride``)."""
+def render_frame(cam, fp, ip, geo, shade, fb, tile_counters):
+    """Render into ``fb`` (uint32 words of the framebuffer, row stride ip[IP_STRIDE])."""
+    width = ip[IP_W]
+    height = ip[IP_H]
+    stride = ip[IP_STRIDE]
+    shifts = ip[IP_SHIFTS:IP_SHIFTS + 3].astype(np.uint32)
     tiles_x = (width + TILE - 1) // TILE
     tiles_y = (height + TILE - 1) // TILE
     for tile in prange(tiles_x * tiles_y):
         tx = tile % tiles_x
         ty = tile // tiles_x
-        d = np.empty(3, dtype=np.float32)
-        inv_d = np.empty(3, dtype=np.float32)
-        o = np.empty(3, dtype=np.float32)
-        p = np.empty(3, dtype=np.float32)
-        n = np.empty(3, dtype=np.float32)
-        lv = np.empty(3, dtype=np.float32)
-        ad = np.empty(3, dtype=np.float32)
-        s = np.empty(3, dtype=np.float32)
-        tau = np.ones(3, dtype=np.float32)
-        col = np.empty(3, dtype=np.float32)
-        stack_node = np.empty(STACK, dtype=np.int64)
-        stack_t0 = np.empty(STACK, dtype=np.float32)
-        stack_t1 = np.empty(STACK, dtype=np.float32)
+        v = np.zeros((N_V, 3), dtype=cam.dtype)
+        texel = np.zeros(4, dtype=np.int64)
+        stk_n = np.empty(STACK, dtype=np.int64)
+        stk_t0 = np.empty(STACK, dtype=cam.dtype)
+        stk_t1 = np.empty(STACK, dtype=cam.dtype)
+        sf = np.empty((RAY_STACK, SF_COLS), dtype=cam.dtype)
+        si = np.empty((RAY_STACK, SI_COLS), dtype=np.int64)
         counters = tile_counters[tile]
+        col = v[V_COL]
         for yy in range(TILE):
             y = ty * TILE + yy
             if y >= height:
@@ -63,44 +334,12 @@ def render_frame(width, height, cam, background, groups, node_split, node_index,
                 x = tx * TILE + xx
                 if x >= width:
                     break
-                for i in range(3):
-                    o[i] = cam[i]
-                primary_direction(cam, x, y, d)
-                reciprocal(d, inv_d)
-                counters[2] += 1
-                prim, t, beta, gamma, err = closest_hit(
-                    o, d, inv_d, T_MIN, T_MAX, -1, groups, node_split, node_index, node_axis,
-                    lists, tri, tri_axis, watchdog, stack_node, stack_t0, stack_t1, counters)
-                if err > counters[3]:
-                    counters[3] = err
-                if prim < 0:
-                    for c in range(3):
-                        col[c] = background[c]
-                else:
-                    for i in range(3):
-                        p[i] = o[i] + t * d[i]
-                    shading_normal(info_n[prim], beta, gamma, d, n)
-                    mat = materials[tri_mat[prim]]
-                    for c in range(3):
-                        ad[c] = 0.0
-                        s[c] = 0.0
-                    for li in range(lights.shape[0]):
-                        light = lights[li]
-                        dist = light_vector(light, p, lv)
-                        ln = np.sqrt(lv[0] * lv[0] + lv[1] * lv[1] + lv[2] * lv[2])
-                        if ln > 0:
-                            for i in range(3):
-                                lv[i] /= ln
-                        factor = distance_attenuation(light, dist)
-                        if light[L_TYPE] == TYPE_SPOT:
-                            sf, _inside = spot_factor(light, lv)
-                            factor *= sf
-                        light_terms(mat, mat[M_AMB:M_AMB + 3], mat[M_DIFF:M_DIFF + 3], light, n,
-                                    lv, d, tau, factor, ad, s)
-                    for c in range(3):
-                        col[c] = ad[c] + s[c]
-                r = to_byte(col[0])
-                g = to_byte(col[1])
-                b = to_byte(col[2])
-                fb[y * fb_stride + x] = (np.uint32(r) << shifts[0]) | (np.uint32(g) << shifts[1]) \
-                    | (np.uint32(b) << shifts[2])
+                counters[C_PIXELS] += 1
+                e = trace_pixel(x, y, cam, fp, ip, geo, shade, v, texel, stk_n, stk_t0, stk_t1,
+                                sf, si, counters)
+                if e and counters[C_ERR] == 0:
+                    counters[C_ERR] = e
+                    counters[C_ERR_ADDR] = y * width + x
+                if col[0] != col[0] or col[1] != col[1] or col[2] != col[2]:
+                    counters[C_NAN] += 1
+                fb[y * stride + x] = pack(col, shifts)

@@ -5,64 +5,79 @@ primitives of list[def_list_addr + 1 ..]) names the trees; a bounded walk over e
 validates every index it meets (nodes, list runs, primitives) against device memory and
 learns how many records there are, and only those records are decoded (with the spec's
 Record tables) into structure-of-arrays for the kernels. Decoded arrays are cached and
-reused until a write touches the memory they came from (memory generations).
+reused until a write touches the memory they came from (memory generations); the walk
+itself is skipped when neither the registers that name the trees nor the memory it read
+changed. The variant's float copies (float64 for f64) are made once per decode.
 Does not model: caches and bus timing.
-Choices: a right child must have a larger index than its parent (the builder's pre-order
-layout); anything else is reported as a malformed image, which also rules out cycles.
+Choices (all reported as a malformed image, SIMX error codes): a node reached twice (a cycle
+or a shared subtree: the builder emits a tree) or out of memory is error 2; an axis field
+above 3 is error 2; a list run past memory is error 3; a primitive out of memory, of a type
+other than triangle in a leaf, with projection axis 3 or a material name above 511 is error
+4; a used triangle or primitive-info record holding a saturated f24 value (magnitude
+0x7FFFFF: no finite scene produces it) is error 10; the walk takes at most 2^24 steps
+(nodes plus list entries) per frame, error 5.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit
 
-from rchal.spec.numformats import f24_decode_array
-from rchal.spec.records import (GROUP_BOX, KD_NODE, PRIM_TYPE_GROUP, PRIMITIVE_INFO,
-                                TRIANGLE)
+from rchal.spec.numformats import F24_MAX_MAG, f16_decode_array, f24_decode_array
+from rchal.spec.records import (GROUP_BOX, KD_NODE, MATERIAL_COUNT, PRIM_TYPE_GROUP,
+                                PRIM_TYPE_TRIANGLE, PRIMITIVE_INFO, TRANSMIT, TRIANGLE)
 from rchal.spec.registers import AST, CONFIG, LIGHT, MATERIAL, SIMX_ERRORS
 from .memory import DeviceMemory
 from .regfile import RegisterFile
 from .units.shading import LIGHT_COLS, MAT_COLS
 
-ERR_NODE, ERR_LIST, ERR_PRIM, ERR_WATCHDOG, ERR_MEMORY = 2, 3, 4, 5, 1
+ERR_MEMORY, ERR_NODE, ERR_LIST, ERR_PRIM, ERR_WATCHDOG, ERR_REGISTER, ERR_SATURATED = 1, 2, 3, 4, 5, 9, 10
 MAX_SCAN_STEPS = 1 << 24
+SCAN_STACK = 1 << 16
+MAX_GROUPS = 64
 
 
 class MalformedImage(Exception):
     """The memory image cannot be rendered: ``code`` is a SIMX error code."""
 
     def __init__(self, code: int, address: int, what: str) -> None:
-        super().__init__(f"{SIMX_ERRORS[code]}: {what} (address/index {address:#x})")
+        super().__init__(f"{SIMX_ERRORS.get(code, '?')}: {what} (address/index {address:#x})")
         self.code = code
         self.address = address
 
 
 @njit(cache=True)
-def scan_tree(words, node_w, list_w, prim_w, root, n_words, max_steps, out):
-    """Walk a tree from ``root``; out = [max node, max list end, max prim, error, bad index].
+def scan_tree(words, node_w, list_w, prim_w, root, max_steps, visited, prim_used, out):
+    """Walk a tree from ``root``; out = [max node, max list end, max prim, error, bad index, steps].
 
-    ``*_w`` are the DWORD indices of the buffers in ``words``. Returns nothing; errors are
+    ``*_w`` are the DWORD indices of the buffers in ``words``; ``visited`` (one byte per
+    possible node) and ``prim_used`` (per possible primitive) are marked. Errors are
     reported in ``out[3]`` (a SIMX error code) and ``out[4]``.
     """
-    stack = np.empty(4096, dtype=np.int64)
+    n_words = words.shape[0]
+    stack = np.empty(SCAN_STACK, dtype=np.int64)
     sp = 0
     stack[sp] = root
     sp += 1
-    steps = 0
     while sp > 0:
         sp -= 1
         n = stack[sp]
-        steps += 1
-        if steps > max_steps:
+        out[5] += 1
+        if out[5] > max_steps:
             out[3] = ERR_WATCHDOG
             out[4] = n
             return
-        w = node_w + 2 * n
-        if n < 0 or w + 1 >= n_words:
+        if n < 0 or n >= visited.shape[0] or node_w + 2 * n + 1 >= n_words:
             out[3] = ERR_NODE
             out[4] = n
             return
+        if visited[n]:
+            out[3] = ERR_NODE
+            out[4] = n
+            return
+        visited[n] = 1
+        w = node_w + 2 * n
         w0 = np.int64(words[w])
         w1 = np.int64(words[w + 1])
         number = w0 & 0xFFFFFF
@@ -78,21 +93,23 @@ def scan_tree(words, node_w, list_w, prim_w, root, n_words, max_steps, out):
                 return
             if index + number > out[1]:
                 out[1] = index + number
+            out[5] += number
+            if out[5] > max_steps:
+                out[3] = ERR_WATCHDOG
+                out[4] = n
+                return
             for e in range(number):
                 p = np.int64(words[lw + e])
-                if prim_w + 8 * p + 8 > n_words:
+                if p >= prim_used.shape[0] or prim_w + 8 * p + 8 > n_words:
                     out[3] = ERR_PRIM
                     out[4] = p
                     return
+                prim_used[p] = 1
                 if p > out[2]:
                     out[2] = p
         elif axis < 3:
-            if index <= n:
-                out[3] = ERR_NODE
-                out[4] = index
-                return
             if sp + 2 > stack.shape[0]:
-                out[3] = ERR_WATCHDOG
+                out[3] = ERR_NODE
                 out[4] = n
                 return
             stack[sp] = index
@@ -108,7 +125,7 @@ def scan_tree(words, node_w, list_w, prim_w, root, n_words, max_steps, out):
 class SceneArrays:
     """Structure-of-arrays of one frame's geometry (indices are absolute)."""
 
-    groups: np.ndarray        # (G, 7) float64: min(3), max(3), root
+    groups: np.ndarray        # (G, 7) float32: min(3), max(3), root
     node_split: np.ndarray    # (M,) float32: split (inner) or primitive count (leaf)
     node_index: np.ndarray    # (M,) int64
     node_axis: np.ndarray     # (M,) int32
@@ -120,6 +137,21 @@ class SceneArrays:
     info_n: np.ndarray        # (P, 9) float32 normals (or T, B, N)
     info_uv: np.ndarray       # (P, 6) float32
     info_lod: np.ndarray      # (P,) float32
+    used_materials: np.ndarray  # material names of the primitives the trees reference
+    transmit: np.ndarray      # (512, 3) float32 shadow transmittance per material
+    _typed: dict = field(default_factory=dict, repr=False)
+
+    def kernel_tuple(self, dtype) -> tuple:
+        """The arrays the kernels take, floats as ``dtype`` (float32: f24, float64: f64)."""
+        dtype = np.dtype(dtype)
+        t = self._typed.get(dtype)
+        if t is None:
+            f = lambda a: np.ascontiguousarray(a, dtype=dtype)
+            t = (f(self.groups), f(self.node_split), self.node_index, self.node_axis, self.lists,
+                 f(self.tri), self.tri_axis, self.tri_mat, self.tri_flags, f(self.info_n),
+                 f(self.info_uv), f(self.info_lod))
+            self._typed[dtype] = t
+        return t
 
 
 class SceneDecoder:
@@ -128,13 +160,15 @@ class SceneDecoder:
     def __init__(self, mem: DeviceMemory) -> None:
         self.mem = mem
         self._cache: dict[str, tuple[tuple, object]] = {}
+        self._last: tuple | None = None   # (key, extents, SceneArrays)
+        self.scans = 0
 
     def _cached(self, name: str, addr: int, nbytes: int, decode):
         key = (addr, nbytes, self.mem.generation_of(addr, nbytes))
         hit = self._cache.get(name)
         if hit is not None and hit[0] == key:
             return hit[1]
-        value = decode(self.mem.read(addr, nbytes))
+        value = decode(np.array(self.mem.read(addr, nbytes)))
         self._cache[name] = (key, value)
         return value
 
@@ -148,15 +182,17 @@ class SceneDecoder:
         rows = [[ast["min_x"], ast["min_y"], ast["min_z"], ast["max_x"], ast["max_y"],
                  ast["max_z"], ast["root_index"]]]
         n = int(ast["def_list_num"])
-        if n < 1 or n > 64:
-            raise MalformedImage(9, AST.addr("def_list_num"), f"def_list_num = {n}, expected 1..64")
+        if n < 1 or n > MAX_GROUPS:
+            raise MalformedImage(ERR_REGISTER, AST.addr("def_list_num"),
+                                 f"def_list_num = {n}, expected 1..{MAX_GROUPS}")
         for g in range(1, n):
             la = cfg["list"] + 4 * (int(ast["def_list_addr"]) + g)
             self._check(la, 4, "group list entry")
             p = int(self.mem.words[la // 4])
             pa = cfg["primitive"] + 32 * p
-            self._check(pa, 32, "group box")
-            rec = GROUP_BOX.unpack(self.mem.read(pa, 32).view(np.uint32))
+            if pa % 4 or not self.mem.in_range(pa, 32):
+                raise MalformedImage(ERR_PRIM, p, "group box primitive outside device memory")
+            rec = GROUP_BOX.unpack(np.array(self.mem.read(pa, 32)).view(np.uint32))
             if int(rec["type"][0]) != PRIM_TYPE_GROUP:
                 raise MalformedImage(ERR_PRIM, p, "group list entry does not reference a group box")
             rows.append([rec["min_x"][0], rec["min_y"][0], rec["min_z"][0], rec["max_x"][0],
@@ -165,24 +201,66 @@ class SceneDecoder:
 
     def decode(self, regs: RegisterFile) -> SceneArrays:
         cfg = CONFIG.unpack(regs.block_words(CONFIG))
-        for k in ("node", "list", "primitive", "primitive_info"):
+        for k in ("node", "list", "primitive", "primitive_info", "transmit"):
             if cfg[k] % 4 or cfg[k] >= self.mem.size:
                 raise MalformedImage(ERR_MEMORY, cfg[k], f"CONFIG.{k} outside device memory")
+        self._check(cfg["transmit"], 8 * MATERIAL_COUNT, "transmit records")
         groups = self.groups(regs, cfg)
-        out = np.array([-1, 0, -1, 0, 0], dtype=np.int64)
+        key = (tuple(int(cfg[k]) for k in ("node", "list", "primitive", "primitive_info",
+                                            "transmit")), groups.tobytes())
+        if self._last is not None and self._last[0] == key and self._gens(self._last[1]) == self._last[2]:
+            return self._last[3]
+        self.scans += 1
+        out = np.array([-1, 0, -1, 0, 0, 0], dtype=np.int64)
+        words = self.mem.words
+        nw = words.size
+        visited = np.zeros(max(0, (nw - cfg["node"] // 4) // 2), dtype=np.uint8)
+        prim_used = np.zeros(max(0, (nw - cfg["primitive"] // 4) // 8), dtype=np.uint8)
         for root in groups[:, 6]:
-            scan_tree(self.mem.words, cfg["node"] // 4, cfg["list"] // 4, cfg["primitive"] // 4,
-                      int(root), self.mem.words.size, MAX_SCAN_STEPS, out)
+            scan_tree(words, cfg["node"] // 4, cfg["list"] // 4, cfg["primitive"] // 4,
+                      int(root), MAX_SCAN_STEPS, visited, prim_used, out)
             if out[3]:
                 raise MalformedImage(int(out[3]), int(out[4]), "while walking the kd tree")
         n_nodes, n_list, n_prim = int(out[0]) + 1, int(out[1]), int(out[2]) + 1
         self._check(cfg["primitive_info"], 64 * n_prim, "primitive info")
+        extents = ((cfg["node"], 8 * n_nodes), (cfg["list"], 4 * n_list),
+                   (cfg["primitive"], 32 * n_prim), (cfg["primitive_info"], 64 * n_prim),
+                   (cfg["transmit"], 8 * MATERIAL_COUNT))
         nodes = self._cached("node", cfg["node"], 8 * n_nodes, _decode_nodes)
         lists = self._cached("list", cfg["list"], 4 * n_list,
                              lambda b: b.view(np.uint32).astype(np.int64))
         tris = self._cached("primitive", cfg["primitive"], 32 * n_prim, _decode_triangles)
         info = self._cached("primitive_info", cfg["primitive_info"], 64 * n_prim, _decode_info)
-        return SceneArrays(groups, *nodes, lists, *tris, *info)
+        transmit = self._cached("transmit", cfg["transmit"], 8 * MATERIAL_COUNT, _decode_transmit)
+        used = np.flatnonzero(prim_used[:n_prim])
+        used_mats = _validate_used(used, tris, info)
+        scene = SceneArrays(groups.astype(np.float32), *nodes, lists, *tris[:4], *info[:3],
+                            used_materials=used_mats, transmit=transmit)
+        self._last = (key, extents, self._gens(extents), scene)
+        return scene
+
+    def _gens(self, extents) -> tuple:
+        return tuple(self.mem.generation_of(a, n) if n else 0 for a, n in extents)
+
+
+def _validate_used(used: np.ndarray, tris, info) -> np.ndarray:
+    """Checks on the primitives the trees reference; returns their material names."""
+    coef_raw, axis, mat, _flags, ptype = tris[4], tris[1], tris[2], tris[3], tris[5]
+    bad = used[ptype[used] != PRIM_TYPE_TRIANGLE]
+    if bad.size:
+        raise MalformedImage(ERR_PRIM, int(bad[0]), "a leaf references a primitive that is not a triangle")
+    bad = used[axis[used] > 2]
+    if bad.size:
+        raise MalformedImage(ERR_PRIM, int(bad[0]), "triangle with projection axis 3")
+    bad = used[mat[used] >= MATERIAL_COUNT]
+    if bad.size:
+        raise MalformedImage(ERR_PRIM, int(bad[0]), f"material name {int(mat[bad[0]])} above 511")
+    for raw in (coef_raw, info[3]):
+        sat = (raw[used] & F24_MAX_MAG) == F24_MAX_MAG
+        if sat.any():
+            p = int(used[np.flatnonzero(sat.any(axis=1))[0]])
+            raise MalformedImage(ERR_SATURATED, p, "saturated f24 value in a primitive record")
+    return np.unique(mat[used]).astype(np.int64)
 
 
 def _decode_nodes(b: np.ndarray):
@@ -192,20 +270,35 @@ def _decode_nodes(b: np.ndarray):
     return split.astype(np.float32), f["index"].astype(np.int64), axis
 
 
+_TRI_F = ("bd", "cd", "bnu", "bnv", "cnu", "cnv", "nd", "nu", "nv")
+
+
 def _decode_triangles(b: np.ndarray):
-    f = TRIANGLE.unpack(b.view(np.uint32))
-    coef = np.stack([f[k] for k in ("bd", "cd", "bnu", "bnv", "cnu", "cnv", "nd", "nu", "nv")], axis=1)
-    flags = (f["transmittance_shadow"] | (f["texture_only"] << 1) | (f["texture_alpha_shadow"] << 2))
-    return (np.ascontiguousarray(coef, dtype=np.float32), f["axis"].astype(np.int32),
-            f["mat_index"].astype(np.int32), flags.astype(np.int32))
+    w = b.view(np.uint32)
+    raw = np.stack([TRIANGLE.raw(w, k) for k in _TRI_F], axis=1)
+    flags = (TRIANGLE.raw(w, "transmittance_shadow") | (TRIANGLE.raw(w, "texture_only") << 1)
+             | (TRIANGLE.raw(w, "texture_alpha_shadow") << 2))
+    return (np.ascontiguousarray(f24_decode_array(raw)), TRIANGLE.raw(w, "axis").astype(np.int32),
+            TRIANGLE.raw(w, "mat_index").astype(np.int32), flags.astype(np.int32), raw,
+            TRIANGLE.raw(w, "type"))
+
+
+_INFO_N = tuple(f"n{i}_{c}" for i in range(3) for c in "xyz")
+_INFO_UV = tuple(f"{c}{i}" for i in range(3) for c in "uv")
 
 
 def _decode_info(b: np.ndarray):
-    f = PRIMITIVE_INFO.unpack(b.view(np.uint32))
-    n = np.stack([f[f"n{i}_{c}"] for i in range(3) for c in "xyz"], axis=1)
-    uv = np.stack([f[f"{c}{i}"] for i in range(3) for c in "uv"], axis=1)
-    return (np.ascontiguousarray(n, dtype=np.float32), np.ascontiguousarray(uv, dtype=np.float32),
-            f["base_lod"].astype(np.float32))
+    w = b.view(np.uint32)
+    raw = np.stack([PRIMITIVE_INFO.raw(w, k) for k in _INFO_N + _INFO_UV + ("base_lod",)], axis=1)
+    vals = f24_decode_array(raw)
+    return (np.ascontiguousarray(vals[:, :9]), np.ascontiguousarray(vals[:, 9:15]),
+            np.ascontiguousarray(vals[:, 15]), raw)
+
+
+def _decode_transmit(b: np.ndarray) -> np.ndarray:
+    f = TRANSMIT.unpack(b.view(np.uint32))
+    return np.ascontiguousarray(np.stack([f16_decode_array(f[c]) for c in "rgb"], axis=1),
+                                dtype=np.float32)
 
 
 def decode_materials(regs: RegisterFile) -> tuple[np.ndarray, np.ndarray]:

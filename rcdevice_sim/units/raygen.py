@@ -4,25 +4,27 @@ Models: ALGORITHMS.md 4.1 -- the ray of pixel (x, y) starts at the eye and point
 basis0*(start.x + x*pixel_size.x) + basis1*(start.y + y*pixel_size.y) - basis2*distance, with
 integer pixel coordinates (the driver places start at a pixel centre); 4.2 normalisation.
 Does not model: the disabled stereo option, super sampling, adaptive rendering.
-Choices: directions are normalised in the variant's float type; the reciprocal of a zero
-component is the f24 maximum magnitude with the component's sign, as the hardware does.
+Choices: directions are normalised in the variant's float type (the arrays' dtype); the
+reciprocal of a zero component is the f24 maximum magnitude with the component's sign, as
+the hardware does. The pixel centre convention is the driver's business (start registers).
 """
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .jit import helper
 
 INV_ZERO = 3.6893206672442393e19
 
 
-@njit(cache=True, inline="always")
+@helper
 def primary_direction(cam, x, y, out):
     """Write the normalised direction of pixel (x, y) into ``out`` (3,).
 
     ``cam`` holds eye(3), basis0(3), basis1(3), basis2(3), distance, pixel_size(2), start(2).
     """
-    dx = cam[15] + x * cam[13]
-    dy = cam[16] + y * cam[14]
+    ft = cam.dtype.type
+    dx = cam[15] + ft(x) * cam[13]
+    dy = cam[16] + ft(y) * cam[14]
     dz = -cam[12]
     for i in range(3):
         out[i] = cam[3 + i] * dx + cam[6 + i] * dy + cam[9 + i] * dz
@@ -32,11 +34,12 @@ def primary_direction(cam, x, y, out):
             out[i] = out[i] / n
 
 
-@njit(cache=True, inline="always")
+@helper
 def reciprocal(d, out):
     """Per-axis reciprocal of a direction; 0 maps to the signed f24 maximum."""
+    ft = out.dtype.type
     for i in range(3):
         if d[i] != 0:
-            out[i] = 1.0 / d[i]
+            out[i] = ft(1.0) / d[i]
         else:
             out[i] = INV_ZERO if not np.signbit(d[i]) else -INV_ZERO

@@ -6,12 +6,15 @@ terms with the extra n.l on specular, 6.5 accumulation of sum(A + D) and sum(S).
 Does not model here: shadow rays (the caller passes the transmittance), textures, normal
 maps, secondary rays -- those live in their own units.
 Choices: the light's shadow-ray direction is d = position - P for point and spot lights and
--direction for directional lights, as 6.2 states.
+-direction for directional lights (length = direction . (P - position)), as 6.2 states;
+cos_in = cos_out gives a hard cone edge; a zero attenuation denominator gives the f24
+maximum (the hardware's x/0), a negative one its negative reciprocal (no clamp, 6.3): the
+frame's final clamp takes care of both.
 """
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .jit import helper
 
 # light record columns (decoded from LIGHT registers)
 L_POS, L_DIR, L_COS_IN, L_COS_OUT, L_FALLOFF = 0, 3, 6, 7, 8
@@ -24,9 +27,10 @@ TYPE_POINT, TYPE_DIRECTIONAL, TYPE_SPOT = 0, 1, 2
 # material record columns (decoded from MATERIAL registers)
 M_AMB, M_DIFF, M_SPEC, M_LEVEL, M_EXP, M_REFL, M_TRANS, M_RIDX = 0, 3, 6, 9, 10, 11, 12, 13
 MAT_COLS = 14
+F24_MAX = 3.6893206672442393e19
 
 
-@njit(cache=True, inline="always")
+@helper
 def shading_normal(info_n, beta, gamma, d, out):
     """Interpolated unit normal facing the ray; returns True when it was flipped."""
     b = max(beta, 0.0)
@@ -44,7 +48,7 @@ def shading_normal(info_n, beta, gamma, d, out):
     return False
 
 
-@njit(cache=True, inline="always")
+@helper
 def light_vector(light, p, out):
     """Unnormalised direction towards the light and its length (t_max of the shadow ray)."""
     if light[L_TYPE] == TYPE_DIRECTIONAL:
@@ -58,7 +62,7 @@ def light_vector(light, p, out):
     return np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
 
 
-@njit(cache=True, inline="always")
+@helper
 def spot_factor(light, lhat):
     """(factor, inside the outer cone) of a spot light for the unit vector towards it."""
     c = -(light[L_DIR] * lhat[0] + light[L_DIR + 1] * lhat[1] + light[L_DIR + 2] * lhat[2])
@@ -74,7 +78,7 @@ def spot_factor(light, lhat):
     return base ** light[L_FALLOFF], True
 
 
-@njit(cache=True, inline="always")
+@helper
 def distance_attenuation(light, dist):
     if light[L_ATT_ON] == 0:
         return 1.0
@@ -83,18 +87,19 @@ def distance_attenuation(light, dist):
     if dist > light[L_ATT_END]:
         return 0.0
     den = light[L_ATT_W] + light[L_ATT_W + 1] * dist + light[L_ATT_W + 2] * dist * dist
-    if den <= 0:
-        return 0.0
+    if den == 0:
+        return F24_MAX
     return 1.0 / den
 
 
-@njit(cache=True, inline="always")
+@helper
 def light_terms(mat, amb, diff, light, n, lhat, d, tau, factor, ad, s):
     """Add the ambient + diffuse (into ``ad``) and specular (into ``s``) terms of one light.
 
     ``amb`` and ``diff`` are the surface colours (material or texel); ``tau`` the shadow
     transmittance (3,), ``factor`` the attenuation times spot factor.
     """
+    ft = ad.dtype.type
     for c in range(3):
         a = amb[c] * light[L_AMB + c]
         if a > 0:
@@ -109,7 +114,7 @@ def light_terms(mat, amb, diff, light, n, lhat, d, tau, factor, ad, s):
         return
     rv = 0.0
     for i in range(3):
-        r = 2.0 * ndl * n[i] - lhat[i]
+        r = ft(2.0) * ndl * n[i] - lhat[i]
         rv += r * -d[i]
     if rv <= 0:
         return

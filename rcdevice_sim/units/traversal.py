@@ -1,34 +1,48 @@
 """Traversal and intersection unit: group boxes, kd-tree walk, Wald triangle test.
 
-Models: ALGORITHMS.md 5.2 (top-level groups, closest hit over all groups), 5.3 slab box
-test, 5.4 the inner node step with near/far order and a 64-entry LIFO stack, 5.5 leaves
-(closest hit, self-hit exclusion, ties broken by the inside score), 5.8 the Wald test on
-the stored record (two-sided, no culling).
-Does not model: the reserved "empty child" encodings (the builder never emits them), the
-emulator's per-operation error bounds (a fixed barycentric tolerance is used instead).
-Choices: a node step limit (watchdog) ends a ray that has taken too many steps and reports
-it; a full stack drops the far child and reports it; both are counted, never a hang.
+Models: ALGORITHMS.md 5.2 (top-level groups: AST box first, then the group-box primitives;
+the closest hit over all groups), 5.3 slab box test (hit iff far >= near, t_max > near,
+far > 0; interval clipped to [max(t_min, near), min(t_max, far)]), 5.4 the inner node step
+(near child by the origin's side of the plane, ties by the direction's sign; near only when
+the plane is beyond t1 + 5 ULP or behind the origin, far only when before t0 - 5 ULP, else
+push far unless the plane is at or beyond the closest hit) with a 64-entry LIFO stack and the
+early exit "t_hit <= t0", 5.5 leaves (closest hit, t >= t_min, self-hit exclusion of the
+triangle the ray starts from, equal distances broken by the inside score, hits beyond the
+leaf's interval accepted), 5.8 the Wald test on the stored record (two-sided, no culling).
+Does not model: the reserved "empty child" encodings (the builder never emits them; an
+axis value above 3 is rejected by the scene decoder), the emulator's per-operation error
+bounds (a fixed barycentric tolerance of 2^-14 replaces them, 5.7), cache and bus timing.
+Choices: "5 ULP" is a relative tolerance of 5 * 2^-16 of the interval end (one f24 ULP is
+2^-16 relative); the minimum distance is AST.MinDist when non-zero, else 2^-26 (the caller
+passes it). The hardware has no stack overflow check; the model drops the far child and
+reports error 6; a per-ray step limit (node steps plus triangle tests, SIMX.watchdog) ends a
+runaway ray with error 5. Every float is of the variant's type (the arrays' dtype): one
+source, two compiled specialisations (float32 for f24, float64 for f64).
 """
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from .jit import helper, kernel
 
 STACK = 64
 BARY_EPS = 2.0 ** -14
 """Barycentric tolerance of the float model (ALGORITHMS 5.7 suggests 2^-14 .. 2^-12)."""
+ULP5 = 5.0 * 2.0 ** -16
+"""Five f24 ULPs, relative."""
 
 ERR_NONE, ERR_WATCHDOG, ERR_STACK = 0, 5, 6
+C_NODES, C_TRIS = 0, 1
+"""Counter slots this unit increments (see pipeline.COUNTERS)."""
 
 
-@njit(cache=True, inline="always")
-def box_interval(o, inv_d, bmin, bmax, tmin, tmax):
-    """(near, far, hit) of the slab test clipped to [tmin, tmax]."""
+@helper
+def box_interval(o, inv_d, groups, g, tmin, tmax):
+    """(t0, t1, hit) of the slab test of group row ``g`` (min xyz, max xyz, root)."""
     near = -np.inf
     far = np.inf
     for a in range(3):
-        t1 = (bmin[a] - o[a]) * inv_d[a]
-        t2 = (bmax[a] - o[a]) * inv_d[a]
+        t1 = (groups[g, a] - o[a]) * inv_d[a]
+        t2 = (groups[g, 3 + a] - o[a]) * inv_d[a]
         if t1 > t2:
             t1, t2 = t2, t1
         if t1 > near:
@@ -39,25 +53,30 @@ def box_interval(o, inv_d, bmin, bmax, tmin, tmax):
     return max(tmin, near), min(tmax, far), hit
 
 
-@njit(cache=True, inline="always")
-def wald_test(tri, axis, o, d):
-    """(t, beta, gamma, ok) of the Wald test on record ``tri`` (bd cd bnu bnv cnu cnv nd nu nv)."""
+@helper
+def wald_test(tri, p, axis, o, d):
+    """(t, beta, gamma, ok) of the Wald test on record row ``p`` of ``tri``.
+
+    Record columns: bd cd bnu bnv cnu cnv nd nu nv; ``axis`` the projection axis k.
+    """
+    ft = tri.dtype.type
     k = axis
-    u = (k + 1) % 3
-    v = (k + 2) % 3
-    den = d[k] + tri[7] * d[u] + tri[8] * d[v]
+    u = k + 1 if k < 2 else 0
+    v = k + 2 if k < 1 else k - 1
+    den = d[k] + tri[p, 7] * d[u] + tri[p, 8] * d[v]
     if den == 0:
-        return 0.0, 0.0, 0.0, False
-    t = (tri[6] - o[k] - (tri[7] * o[u] + tri[8] * o[v])) / den
+        return ft(0.0), ft(0.0), ft(0.0), False
+    t = (tri[p, 6] - o[k] - (tri[p, 7] * o[u] + tri[p, 8] * o[v])) / den
     hu = o[u] + t * d[u]
     hv = o[v] + t * d[v]
-    beta = tri[0] + tri[2] * hu + tri[3] * hv
-    gamma = tri[1] + tri[4] * hu + tri[5] * hv
-    ok = beta >= -BARY_EPS and gamma >= -BARY_EPS and beta + gamma <= 1.0 + BARY_EPS
+    beta = tri[p, 0] + tri[p, 2] * hu + tri[p, 3] * hv
+    gamma = tri[p, 1] + tri[p, 4] * hu + tri[p, 5] * hv
+    eps = ft(BARY_EPS)
+    ok = beta >= -eps and gamma >= -eps and beta + gamma <= ft(1.0) + eps
     return t, beta, gamma, ok
 
 
-@njit(cache=True, inline="always")
+@helper
 def inside_score(beta, gamma):
     s = 0
     if beta > 0:
@@ -69,22 +88,54 @@ def inside_score(beta, gamma):
     return s
 
 
-@njit(cache=True)
-def closest_hit(o, d, inv_d, tmin, tmax, exclude,
-                groups, node_split, node_index, node_axis, lists, tri, tri_axis,
-                watchdog, stack_node, stack_t0, stack_t1, counters):
+@helper
+def node_step(node, o, d, inv_d, t0, t1, t_hit, node_split, node_index, node_axis,
+              stack_node, stack_t0, stack_t1, sp):
+    """One inner-node step (5.4): (next node, its t1, stack pointer, overflowed)."""
+    ft = node_split.dtype.type
+    axis = node_axis[node]
+    s = node_split[node]
+    tp = (s - o[axis]) * inv_d[axis]
+    left = node + 1
+    right = node_index[node]
+    if o[axis] < s or (o[axis] == s and d[axis] <= 0):
+        near, far = left, right
+    else:
+        near, far = right, left
+    tol = ft(ULP5)
+    if tp > t1 + tol * abs(t1) or tp <= 0:
+        return near, t1, sp, False
+    if tp < t0 - tol * abs(t0):
+        return far, t1, sp, False
+    overflow = False
+    if tp < t_hit:
+        if sp < stack_node.shape[0]:
+            stack_node[sp] = far
+            stack_t0[sp] = max(t0, tp)
+            stack_t1[sp] = t1
+            sp += 1
+        else:
+            overflow = True
+    return near, tp, sp, overflow
+
+
+@kernel
+def closest_hit(o, d, inv_d, tmin, tmax, exclude, geo, watchdog, stack_node, stack_t0,
+                stack_t1, counters):
     """Closest hit of a ray over every group: (prim, t, beta, gamma, error).
 
-    ``groups`` rows: min(3), max(3), root. ``counters``: [node visits, triangle tests].
+    ``geo`` is the scene tuple of ``scene.SceneArrays.kernel_tuple``; ``exclude`` the
+    primitive the ray starts from (-1 for primary rays).
     """
+    groups, node_split, node_index, node_axis, lists, tri, tri_axis = geo[:7]
     best_prim = -1
     best_t = tmax
-    best_b = 0.0
-    best_g = 0.0
+    best_b = tmax * 0
+    best_g = tmax * 0
     err = ERR_NONE
     steps = 0
     for g in range(groups.shape[0]):
-        t0, t1, hit = box_interval(o, inv_d, groups[g, 0:3], groups[g, 3:6], tmin, best_t)
+        t0, t1, hit = box_interval(o, inv_d, groups, g, tmin, best_t)
         if not hit:
             continue
         node = np.int64(groups[g, 6])
@@ -96,43 +147,24 @@ def closest_hit(o, d, inv_d, tmin, tmax, exclude,
             if steps > watchdog:
                 err = ERR_WATCHDOG
                 break
-            counters[0] += 1
-            axis = node_axis[node]
-            if axis < 3:
-                s = node_split[node]
-                tp = (s - o[axis]) * inv_d[axis]
-                left = node + 1
-                right = np.int64(node_index[node])
-                if o[axis] < s or (o[axis] == s and d[axis] <= 0):
-                    near, far = left, right
-                else:
-                    near, far = right, left
-                if tp > t1 or tp <= 0:
-                    node = near
-                elif tp < t0:
-                    node = far
-                else:
-                    if tp < best_t:
-                        if sp < stack_node.shape[0]:
-                            stack_node[sp] = far
-                            stack_t0[sp] = max(t0, tp)
-                            stack_t1[sp] = t1
-                            sp += 1
-                        else:
-                            err = ERR_STACK
-                    node = near
-                    t1 = tp
+            counters[C_NODES] += 1
+            if node_axis[node] < 3:
+                node, t1, sp, ovf = node_step(node, o, d, inv_d, t0, t1, best_t, node_split,
+                                              node_index, node_axis, stack_node, stack_t0,
+                                              stack_t1, sp)
+                if ovf:
+                    err = ERR_STACK
                 continue
-            # leaf
-            first = np.int64(node_index[node])
+            first = node_index[node]
             count = np.int64(node_split[node])
+            steps += count
             for e in range(first, first + count):
                 p = lists[e]
                 if p == exclude:
                     continue
-                counters[1] += 1
-                t, b, gm, ok = wald_test(tri[p], tri_axis[p], o, d)
-                if not ok or t < tmin:
+                counters[C_TRIS] += 1
+                t, b, gm, ok = wald_test(tri, p, tri_axis[p], o, d)
+                if not ok or not t >= tmin:
                     continue
                 if t < best_t or (t == best_t and best_prim >= 0 and
                                   inside_score(b, gm) > inside_score(best_b, best_g)):
@@ -146,6 +178,6 @@ def closest_hit(o, d, inv_d, tmin, tmax, exclude,
             node = stack_node[sp]
             t0 = stack_t0[sp]
             t1 = stack_t1[sp]
-        if err != ERR_NONE:
+        if err == ERR_WATCHDOG:
             break
     return best_prim, best_t, best_b, best_g, err

@@ -279,6 +279,7 @@ SIMX_ERRORS = {
     7: "bad texture word",
     8: "bad resolution",
     9: "bad register value",
+    10: "saturated or non-finite value",
 }
 """SIMX.error_code values."""
 

@@ -1,0 +1,89 @@
+"""Secondary-ray unit: reflection and refraction rays, their weights and the per-pixel stack.
+
+Models: ALGORITHMS.md 6.6 -- colours derived at a hit only while depth < OPTION.ray_bounce:
+refl = reflectance * specular (RGB) when reflectance != 0, refr = (t, t, t) when the
+transmittance t != 0, both scaled by (1 - alpha/256) for a textured hit with alpha != 0, and
+refl = 0, refr = 1, a = 1 for alpha = 0 (a straight-through ray); after the light loop
+refr *= (1 - max(sum S)) (the caller does that, 6.5). Reflection R = D - 2 (D.N) N with weight
+W * refl from P offset against D; refraction with c = -D.N, r = 1 - a^2 (1 - c^2):
+T = a D + (a c - sqrt r) N, weight W * refr, from P offset along D; total internal
+reflection (r <= 0) gives one reflection ray of weight W * (refr + refl) instead. With two
+rays the one of larger max-channel weight is deferred on the 4-entry LIFO per-pixel stack
+(a tie defers the reflection), the other is traced now; a full stack drops the deferred ray.
+Each ray carries origin, direction, weight, depth, path length and the primitive to exclude.
+OPTION.threshold_weight [inferred]: a ray whose max weight is below it is not spawned.
+Does not model: the emulator's truncation of the two colours to 12 fraction bits.
+Choices: the origin offset is 4 * 2^-16 * |P_i| per axis (about two f24 error bounds of a
+coordinate, 6.2), signed by the direction's component; the primitive of the hit is also
+excluded from the child's traversal (5.5).
+"""
+from __future__ import annotations
+
+import numpy as np
+from .jit import helper
+
+RAY_STACK = 4
+OFFSET_REL = 4.0 * 2.0 ** -16
+# stack row layout (float part): origin 0..2, direction 3..5, weight 6..8, path length 9
+S_O, S_D, S_W, S_T = 0, 3, 6, 9
+SF_COLS = 10
+# int part: depth, exclude, kind
+SI_DEPTH, SI_EXCLUDE, SI_KIND = 0, 1, 2
+SI_COLS = 3
+
+
+@helper
+def offset_origin(p, d, sign, out):
+    """P moved by a few ULPs per axis along (sign = 1) or against (sign = -1) direction d."""
+    ft = out.dtype.type
+    rel = ft(OFFSET_REL)
+    for i in range(3):
+        e = rel * abs(p[i])
+        if d[i] > 0:
+            out[i] = p[i] + sign * e
+        elif d[i] < 0:
+            out[i] = p[i] - sign * e
+        else:
+            out[i] = p[i]
+
+
+@helper
+def reflect(d, n, out):
+    """R = D - 2 (D.N) N."""
+    dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2]
+    for i in range(3):
+        out[i] = d[i] - (dn + dn) * n[i]
+
+
+@helper
+def refract(d, n, a, out):
+    """Refracted direction for ratio a = n1/n2 into ``out``; False on total internal reflection."""
+    c = -(d[0] * n[0] + d[1] * n[1] + d[2] * n[2])
+    r = 1 - a * a * (1 - c * c)
+    if not r > 0:
+        return False
+    k = a * c - np.sqrt(r)
+    for i in range(3):
+        out[i] = a * d[i] + k * n[i]
+    return True
+
+
+@helper
+def max3(v):
+    return max(v[0], max(v[1], v[2]))
+
+
+@helper
+def push(sf, si, sp, o, d, w, path, depth, exclude, kind):
+    """Defer a ray on the per-pixel stack; returns the new stack pointer (unchanged if full)."""
+    if sp >= sf.shape[0]:
+        return sp
+    for i in range(3):
+        sf[sp, S_O + i] = o[i]
+        sf[sp, S_D + i] = d[i]
+        sf[sp, S_W + i] = w[i]
+    sf[sp, S_T] = path
+    si[sp, SI_DEPTH] = depth
+    si[sp, SI_EXCLUDE] = exclude
+    si[sp, SI_KIND] = kind
+    return sp + 1

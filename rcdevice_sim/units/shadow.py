@@ -1,0 +1,128 @@
+"""Shadow unit: the transmittance of a shadow ray through every occluder.
+
+Models: ALGORITHMS.md 5.6 -- a shadow ray is not an any-hit query: it walks every leaf its
+interval [t_min, length] crosses and multiplies tau (RGB, starting at 1) by a factor for each
+triangle hit with t_min <= t <= length other than the triangle it starts from, counting a
+hit only when t lies in the current leaf interval [t0 - 5 ULP, t1 + 10 ULP) and differs from
+the previously counted distance (a triangle referenced by several leaves, or the shared edge
+of two triangles, is counted once). The factor follows ALGORITHMS 6.10 [inferred]:
+* primitive texture_alpha_shadow = 1 and the occluder's material has a diffuse texture: the
+  texel at level 0 (bilinear, as 6.7) decides: alpha = 0 passes unchanged, else
+  tau_c *= (1 - alpha/256) ** (5 - 4 c/256) with c the texel channel (0..256); each such hit
+  counts one texture-shadow ray (REPORT.ray_count_4, the emulator's continuation ray);
+* else primitive transmittance_shadow = 1: tau *= the transmit record of the occluder's
+  material (f16 expanded as HARDWARE 5.2) with OPTION.color_shadow = 1, or the material's
+  transmittance register for all three channels with color_shadow = 0 (grey shadows);
+* else the occluder is opaque: tau = 0.
+Does not model: the emulator's "r = g = 0, b != 0 forces tau = 0" record quirk (5.6 [bug?]).
+Choices: the walk stops as soon as every channel of tau is 0 (the product cannot change, so
+the image is the same; only the counters differ from a full walk).
+"""
+from __future__ import annotations
+
+import numpy as np
+from .jit import helper, kernel
+
+from .texture import SLOT_DIFFUSE, TT_ENABLE, bilinear
+from .traversal import C_NODES, C_TRIS, ERR_NONE, ERR_STACK, ERR_WATCHDOG, ULP5, box_interval, \
+    node_step, wald_test
+
+M_TRANS = 12
+FLAG_TRANSMITTANCE_SHADOW, FLAG_TEXTURE_ONLY, FLAG_TEXTURE_ALPHA_SHADOW = 1, 2, 4
+C_TEXTURE_SHADOW = 7
+"""Counter slot of REPORT.ray_count_4 (see pipeline.COUNTERS)."""
+
+
+@helper
+def _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters):
+    """Multiply ``tau`` by the factor of occluder ``p`` hit at barycentrics (b, gm)."""
+    tri_mat, tri_flags, info_uv = geo[7], geo[8], geo[10]
+    materials, transmit, tex_table, tex_data = shade[0], shade[2], shade[3], shade[4]
+    ft = tau.dtype.type
+    flags = tri_flags[p]
+    mat = tri_mat[p]
+    if flags & FLAG_TEXTURE_ALPHA_SHADOW and tex_table[mat, SLOT_DIFFUSE, TT_ENABLE]:
+        b = max(b, ft(0.0))
+        gm = max(gm, ft(0.0))
+        u = info_uv[p, 0] + b * (info_uv[p, 2] - info_uv[p, 0]) + gm * (info_uv[p, 4] - info_uv[p, 0])
+        v = info_uv[p, 1] + b * (info_uv[p, 3] - info_uv[p, 1]) + gm * (info_uv[p, 5] - info_uv[p, 1])
+        bilinear(tex_data, tex_table[mat, SLOT_DIFFUSE], 0, u, v, texel, counters)
+        counters[C_TEXTURE_SHADOW] += 1
+        alpha = texel[3]
+        if alpha != 0:
+            base = ft(1.0) - ft(alpha) / ft(256.0)
+            for c in range(3):
+                if base <= 0:
+                    tau[c] = 0
+                else:
+                    tau[c] *= base ** (ft(5.0) - ft(4.0) * ft(texel[c]) / ft(256.0))
+    elif flags & FLAG_TRANSMITTANCE_SHADOW:
+        if color_shadow:
+            for c in range(3):
+                tau[c] *= transmit[mat, c]
+        else:
+            g = materials[mat, M_TRANS]
+            for c in range(3):
+                tau[c] *= g
+    else:
+        for c in range(3):
+            tau[c] = 0
+
+
+@kernel
+def transmittance(o, d, inv_d, tmin, length, exclude, geo, shade, color_shadow, watchdog,
+                  stack_node, stack_t0, stack_t1, tau, texel, counters):
+    """Multiply ``tau`` (3,) by the transmittance of the ray (o, d) up to ``length``.
+
+    Returns a SIMX error code (0 none, 5 watchdog, 6 stack overflow).
+    """
+    groups, node_split, node_index, node_axis, lists, tri, tri_axis = geo[:7]
+    ft = tau.dtype.type
+    tol = ft(ULP5)
+    err = ERR_NONE
+    steps = 0
+    last_t = ft(-1.0)
+    for g in range(groups.shape[0]):
+        t0, t1, hit = box_interval(o, inv_d, groups, g, tmin, length)
+        if not hit:
+            continue
+        node = np.int64(groups[g, 6])
+        sp = 0
+        while True:
+            if length <= t0:
+                break
+            steps += 1
+            if steps > watchdog:
+                return ERR_WATCHDOG
+            counters[C_NODES] += 1
+            if node_axis[node] < 3:
+                node, t1, sp, ovf = node_step(node, o, d, inv_d, t0, t1, length, node_split,
+                                              node_index, node_axis, stack_node, stack_t0,
+                                              stack_t1, sp)
+                if ovf:
+                    err = ERR_STACK
+                continue
+            first = node_index[node]
+            count = np.int64(node_split[node])
+            steps += count
+            lo = t0 - tol * abs(t0)
+            hi = t1 + ft(2.0) * tol * abs(t1)
+            for e in range(first, first + count):
+                p = lists[e]
+                if p == exclude:
+                    continue
+                counters[C_TRIS] += 1
+                t, b, gm, ok = wald_test(tri, p, tri_axis[p], o, d)
+                if not ok or not (t >= tmin and t <= length and t >= lo and t < hi) or t == last_t:
+                    continue
+                last_t = t
+                _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters)
+                if tau[0] == 0 and tau[1] == 0 and tau[2] == 0:
+                    return err
+            if sp == 0:
+                break
+            sp -= 1
+            node = stack_node[sp]
+            t0 = stack_t0[sp]
+            t1 = stack_t1[sp]
+    return err
