@@ -22,7 +22,7 @@ from .encode import (light_block, material_block, option_words, pixel_geometry,
 from .heap import DeviceHeap
 from .regions import Region
 from .scene import DEFAULT_LIGHT, Camera, Light, Material, Options, TriangleSet
-from .tree import Tree, build_tree
+from .kdtree import KdTree, build_kdtree
 
 FRAME_TIMEOUT = 30.0
 MAX_RESOLUTION = 2048
@@ -41,7 +41,7 @@ def _round_up(x: int, m: int) -> int:
 class _Encoded:
     """One tree's encoded records and where they start (absolute indices)."""
 
-    tree: Tree
+    tree: KdTree
     prims: np.ndarray
     infos: np.ndarray
     prim_start: int
@@ -110,7 +110,7 @@ class Driver:
         if tris is None or len(tris) == 0:
             self._static = None
             return
-        tree = build_tree(tris.vertices, 0, 16, 0)
+        tree = build_kdtree(tris.vertices, 0, 16, 0)
         self._static = _Encoded(tree, triangle_records(tris), primitive_info_records(tris), 0, 0, 16)
         self.times.build = time.perf_counter() - t0
         self._upload_static()
@@ -123,7 +123,7 @@ class Driver:
             prim0 = _round_up(s.prim_start + len(s.prims), 2)
             node0 = _round_up(s.node_start + len(s.tree.nodes), 8)
             list0 = _round_up(s.list_start + len(s.tree.lists), 16)
-        tree = build_tree(tris.vertices, node0, list0, prim0)
+        tree = build_kdtree(tris.vertices, node0, list0, prim0)
         return _Encoded(tree, triangle_records(tris), primitive_info_records(tris), prim0, node0, list0)
 
     # memory
@@ -206,7 +206,7 @@ class Driver:
         self.hal.write_block(CONFIG, cfg)
         if first is None:
             # nothing to trace: an empty leaf so that the device walks a valid tree
-            self.regions["node"].write(0, build_tree(np.zeros((0, 3, 3), np.float32)).nodes)
+            self.regions["node"].write(0, build_kdtree(np.zeros((0, 3, 3), np.float32)).nodes)
 
     def _control_words(self) -> np.ndarray:
         vals = pixel_geometry(self.camera, self.width, self.height)
