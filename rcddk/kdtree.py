@@ -87,7 +87,7 @@ from rchal.spec.records import AXIS_LEAF, KD_NODE
 
 __all__ = [
     "C_NODE", "C_PRIM", "MAX_LEAF", "MAX_TDN", "KdTree", "KdTreeStats", "SplitChoice",
-    "build_kdtree", "decode_kdtree", "kdtree_sah", "triangle_bounds", "root_box",
+    "build_kdtree", "decode_kdtree", "walk_kdtree", "kdtree_sah", "triangle_bounds", "root_box",
     "choose_split_binned", "choose_split_exact",
 ]
 
@@ -899,7 +899,7 @@ def build_kdtree(vertices: np.ndarray, node_start: int = 0, list_start: int = 0,
                   list_start=int(list_start), prim_start=int(prim_start))
 
 
-def _walk(nodes: np.ndarray, box_min: np.ndarray, box_max: np.ndarray, node_start: int = 0):
+def walk_kdtree(nodes: np.ndarray, box_min: np.ndarray, box_max: np.ndarray, node_start: int = 0):
     """Pre-order walk of packed nodes with the stored splits; yields
     (absolute index, box_min, box_max, axis, split value or count, index field).
 
@@ -952,7 +952,7 @@ def decode_kdtree(nodes: np.ndarray, lists: np.ndarray, box_min: np.ndarray, box
     """
     lists = np.asarray(lists, np.uint32)
     out = []
-    for _, bmin, bmax, a, number, index in _walk(nodes, box_min, box_max, node_start):
+    for _, bmin, bmax, a, number, index in walk_kdtree(nodes, box_min, box_max, node_start):
         if a != AXIS_LEAF:
             continue
         j = index - list_start
@@ -965,7 +965,7 @@ def decode_kdtree(nodes: np.ndarray, lists: np.ndarray, box_min: np.ndarray, box
 def kdtree_sah(nodes: np.ndarray, box_min: np.ndarray, box_max: np.ndarray, node_start: int = 0) -> float:
     """SAH cost of a packed tree from its stored splits (same formula as stats.sah_cost)."""
     total = 0.0
-    for _, bmin, bmax, a, number, _ in _walk(nodes, box_min, box_max, node_start):
+    for _, bmin, bmax, a, number, _ in walk_kdtree(nodes, box_min, box_max, node_start):
         x, y, z = (float(bmax[k]) - float(bmin[k]) for k in range(3))
         sa = x * y + x * z + y * z
         if a == AXIS_LEAF:
