@@ -53,6 +53,7 @@ class Context:
         self.framebuffer = None
         self.last_frame = None
         self._previous = []
+        self._replaced = peek_current()  # what ``with`` restores when it enters a new context
         make_current(self)
 
     def __getattr__(self, name: str):
@@ -62,7 +63,8 @@ class Context:
         return functools.partial(f, self)
 
     def __enter__(self) -> "Context":
-        self._previous.append(peek_current())
+        prev = peek_current()
+        self._previous.append(self._replaced if prev is self else prev)
         make_current(self)
         return self
 

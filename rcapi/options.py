@@ -172,3 +172,9 @@ def rcClearColorx(ctx, red, green, blue, alpha) -> None:
 def rcClear(ctx, mask) -> None:
     """A no-op, as in the vendor code: every frame starts from the background."""
     args.integer(mask, "mask")
+
+
+@api(on_error=0)
+def rcIsEnable(ctx, cap) -> int:
+    """The specification's name of rcIsEnabled."""
+    return rcIsEnabled.__wrapped__(ctx, cap)
