@@ -8,9 +8,13 @@ fields into words. Every call that can stall takes its bound from ``timeout`` an
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Callable, Protocol
+from typing import Callable
 
 import numpy as np
+
+# Declared with the wire format (both ends raise them); re-exported here for the host side.
+from .spec.link.errors import LinkTimeout, StreamClosed, TransportError
+from .spec.link.protocol import DeviceModel
 
 DEFAULT_TIMEOUT = 10.0
 """Seconds a transport waits for one answer before it gives up."""
@@ -18,23 +22,8 @@ DEFAULT_TIMEOUT = 10.0
 ProgressCallback = Callable[[int, int], None]
 """Called as (bytes done, bytes total) during long transfers."""
 
-
-class TransportError(RuntimeError):
-    """A transport could not carry out a request (the link, not the device, failed)."""
-
-
-class LinkTimeout(TransportError):
-    """No answer within the timeout: the device or the link stalled."""
-
-
-class DeviceModel(Protocol):
-    """What a device exposes to a transport: the calls the link protocol carries."""
-
-    def reg_read(self, addr: int, count: int) -> np.ndarray: ...
-    def reg_write(self, addr: int, words: np.ndarray) -> None: ...
-    def mem_read(self, addr: int, nbytes: int) -> np.ndarray: ...
-    def mem_write(self, addr: int, data: np.ndarray) -> None: ...
-    def mem_size(self) -> int: ...
+__all__ = ["DEFAULT_TIMEOUT", "DeviceModel", "LinkTimeout", "ProgressCallback", "StreamClosed",
+           "Transport", "TransportError"]
 
 
 class Transport(ABC):

@@ -16,10 +16,11 @@ from enum import Enum
 
 import numpy as np
 
-from ..transport import DeviceModel, LinkTimeout
-from .bytestream import ByteStream, StreamClosed
-from .codec import FRAME_GAP, VERSION, Decoder, Frame, Kind, Nack, Op, Reject, Rejection, encode
-from .protocol import DEVICE_MAX_PAYLOAD, KEEPALIVE_INTERVAL, WAIT_ANSWER, WAIT_REQUEST, LinkInfo
+from rchal.spec.link.bytestream import ByteStream
+from rchal.spec.link.codec import FRAME_GAP, VERSION, Decoder, Frame, Kind, Nack, Op, Reject, Rejection, encode
+from rchal.spec.link.errors import LinkTimeout, StreamClosed
+from rchal.spec.link.protocol import (DEVICE_MAX_PAYLOAD, KEEPALIVE_INTERVAL, WAIT_ANSWER, WAIT_REQUEST,
+                                      DeviceModel, LinkInfo)
 
 READ_CHUNK = 65536
 """Bytes asked of the stream per read."""

@@ -14,7 +14,7 @@ import threading
 import time
 from typing import Mapping
 
-from .bytestream import ByteStream, StreamClosed
+from ..spec.link.bytestream import ByteStream, StreamClosed
 
 FAULT_KINDS = ("drop", "flip", "duplicate", "delay")
 CHUNK = 4096

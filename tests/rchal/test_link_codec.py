@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rchal.link.codec import (HEADER, HEADER_SIZE, MAGIC, MIN_PAYLOAD, OVERHEAD, Decoder, Frame, Kind,
-                              Op, Reject, Rejection, encode)
+from rchal.spec.link.codec import (HEADER, HEADER_SIZE, MAGIC, MIN_PAYLOAD, OVERHEAD, Decoder, Frame,
+                                   Kind, Op, Reject, Rejection, encode)
 
 frames = st.builds(
     Frame,

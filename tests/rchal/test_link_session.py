@@ -1,5 +1,6 @@
-"""Link sessions: LinkClient and LinkServer over in-memory pipes, a fault-injecting relay and a
-TCP socket, with a small fake device that logs every write it applies."""
+"""Link sessions: LinkClient (rchal.link) and LinkServer (rcdevice_sim.serve) over in-memory
+pipes, a fault-injecting relay and a TCP socket, with a small fake device that logs every write
+it applies."""
 from __future__ import annotations
 
 import random
@@ -11,13 +12,15 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 
-from rchal.link.bytestream import ByteStream, StreamClosed
-from rchal.link.codec import Decoder, Frame, Kind, Nack, Op, encode
+from rcdevice_sim.serve.server import EndReason, LinkServer
+from rcdevice_sim.serve.streams import SocketStream, pty_stream
 from rchal.link.faults import FaultyRelay
 from rchal.link.host import LinkClient
-from rchal.link.protocol import negotiated_payload
-from rchal.link.server import EndReason, LinkServer
-from rchal.link.streams import SocketStream, open_serial_stream, pipe_pair, pty_stream
+from rchal.link.streams import open_serial_stream
+from rchal.spec.link.bytestream import ByteStream, StreamClosed
+from rchal.spec.link.codec import Decoder, Frame, Kind, Nack, Op, encode
+from rchal.spec.link.pipe import pipe_pair
+from rchal.spec.link.protocol import negotiated_payload
 from rchal.transport import LinkTimeout, TransportError
 
 REG_WORDS = 0x28000 // 4

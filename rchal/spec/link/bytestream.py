@@ -3,11 +3,9 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 
-from ..transport import TransportError
+from .errors import StreamClosed
 
-
-class StreamClosed(TransportError):
-    """The other end of a byte stream is gone (EOF, closed pipe, unplugged port)."""
+__all__ = ["ByteStream", "StreamClosed"]
 
 
 class ByteStream(ABC):

@@ -1,4 +1,5 @@
-"""The protocol's numbers and the payload layouts of INFO and WAIT_IRQ, shared by both ends.
+"""The protocol's numbers, the payload layouts of INFO and WAIT_IRQ, and the calls a device
+answers (``DeviceModel``), shared by both ends.
 
 The frame layout is in ``codec``; the reasons for these values are in docs/link-protocol.md.
 """
@@ -6,6 +7,9 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
 
 from .codec import MIN_PAYLOAD, OVERHEAD
 
@@ -31,6 +35,16 @@ WAIT_REQUEST = struct.Struct("<III")
 """WAIT_IRQ request payload: mask, value, device-side timeout in ms."""
 WAIT_ANSWER = struct.Struct("<II")
 """WAIT_IRQ answer payload (ACK or NACK WAIT_TIMEOUT): last register word, ms waited."""
+
+
+class DeviceModel(Protocol):
+    """What a device exposes to a transport: the calls the link protocol carries."""
+
+    def reg_read(self, addr: int, count: int) -> np.ndarray: ...
+    def reg_write(self, addr: int, words: np.ndarray) -> None: ...
+    def mem_read(self, addr: int, nbytes: int) -> np.ndarray: ...
+    def mem_write(self, addr: int, data: np.ndarray) -> None: ...
+    def mem_size(self) -> int: ...
 
 
 @dataclass(frozen=True)

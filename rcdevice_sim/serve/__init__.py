@@ -1,0 +1,10 @@
+"""The device end of the link protocol: ``LinkServer`` and the device's byte streams.
+
+It speaks the wire format of ``rchal.spec.link`` (the only part of rchal the device may
+import) and serves any ``DeviceModel``; ``python -m rcdevice_sim serve`` puts the device
+model on a pty, a TCP port or the unix socket of a virtual USB device.
+"""
+from .server import EndReason, LinkServer
+from .streams import FdStream, SocketStream, pty_stream
+
+__all__ = ["EndReason", "FdStream", "LinkServer", "SocketStream", "pty_stream"]
