@@ -6,7 +6,7 @@ import pytest
 
 from rcapi import *  # noqa: F401,F403
 from rcapi import Context
-from conftest import no_error, snapshot
+from rcapi_state import no_error, snapshot
 
 
 def cam(ctx):

@@ -6,7 +6,7 @@ import pytest
 from rcapi import *  # noqa: F401,F403
 from rcapi.assembly import triangles
 from rcddk.scene import FLAG_TEXTURE_ONLY, FLAG_TRANSMITTANCE_SHADOW
-from conftest import no_error, snapshot
+from rcapi_state import no_error, snapshot
 
 V = np.array([[i, i * i % 7, (3 * i) % 5] for i in range(8)], np.float32)
 

@@ -5,7 +5,7 @@ import pytest
 
 from rcapi import *  # noqa: F401,F403
 from rcapi.unimplemented import UNIMPLEMENTED
-from conftest import snapshot
+from rcapi_state import snapshot
 
 
 def test_first_error_sticks_until_read(ctx):

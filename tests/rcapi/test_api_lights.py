@@ -5,7 +5,7 @@ import pytest
 
 from rcapi import *  # noqa: F401,F403
 from rcddk.scene import DIRECTIONAL, POINT, SPOT
-from conftest import no_error, snapshot
+from rcapi_state import no_error, snapshot
 
 
 def lights(ctx):

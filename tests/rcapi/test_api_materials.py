@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from rcapi import *  # noqa: F401,F403
-from conftest import no_error, snapshot
+from rcapi_state import no_error, snapshot
 
 
 def get(pname, face=RC_FRONT_AND_BACK):

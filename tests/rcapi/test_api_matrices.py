@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rcapi import *  # noqa: F401,F403
-from conftest import no_error, snapshot
+from rcapi_state import no_error, snapshot
 
 FIX = 65536
 

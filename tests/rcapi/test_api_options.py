@@ -4,7 +4,7 @@ import pytest
 
 from rcapi import *  # noqa: F401,F403
 from rcapi.options import INERT_CAPS, INERT_HINTS
-from conftest import no_error, snapshot
+from rcapi_state import no_error, snapshot
 
 STATEFUL = [RC_LIGHTING, RC_LIGHT0, RC_LIGHT7, RC_TEXTURE_2D, RC_TEXTURE_2D_NORMAL, RC_USE_SHADOW,
             RC_USE_COLOR_SHADOW, RC_USE_TEXTURE_ALPHA_SHADOW, RC_USE_TEXTURE_ONLY,

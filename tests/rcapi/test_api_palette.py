@@ -2,7 +2,7 @@
 import numpy as np
 
 from rcapi import *  # noqa: F401,F403
-from conftest import no_error
+from rcapi_state import no_error
 
 TRI = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
 

@@ -4,7 +4,7 @@ import pytest
 
 from rcapi import *  # noqa: F401,F403
 from rcapi import queries as Q
-from conftest import no_error
+from rcapi_state import no_error
 
 ALL = sorted(set(Q.CONSTANT_INTS) | Q.BOOL_CAPS | Q.ZERO_PNAMES | set(Q.MATRIX_PNAMES)
              | set(Q.DEPTH_PNAMES) | set(Q.ARRAY_PNAMES)

@@ -7,7 +7,7 @@ from hypothesis.stateful import RuleBasedStateMachine, invariant, precondition, 
 import rcapi
 from rcapi import *  # noqa: F401,F403
 from rcapi import Context
-from conftest import snapshot
+from rcapi_state import snapshot
 
 MODES = [RC_MODELVIEW, RC_PROJECTION, RC_TEXTURE]
 CAPS = [RC_LIGHTING, RC_LIGHT0, RC_LIGHT3, RC_TEXTURE_2D, RC_USE_SHADOW, RC_USE_TEXTURE_ONLY,

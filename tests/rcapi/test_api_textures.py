@@ -7,7 +7,7 @@ from rcapi import *  # noqa: F401,F403
 from rcapi.textures import decode_pixels, mip_chain
 from rcddk.textures import texture_image, texture_word, TextureUpload
 from rchal.spec.records import texel_index
-from conftest import no_error, snapshot
+from rcapi_state import no_error, snapshot
 
 
 def img(w, h, c=3, seed=0):
