@@ -34,7 +34,8 @@ from .units.shading import L_TYPE, M_AMB, M_DIFF, M_REFL, M_RIDX, M_SPEC, M_TRAN
     TYPE_DIRECTIONAL, TYPE_SPOT, distance_attenuation, light_terms, light_vector, spot_factor
 from .units.shadow import FLAG_TEXTURE_ONLY, transmittance
 from .units.texture import SLOT_DIFFUSE, SLOT_NORMAL, TT_ENABLE, bilinear, nearest, select_level
-from .units.traversal import STACK, closest_hit
+from .units.traversal import G_INFO_LOD, G_INFO_N, G_INFO_UV, G_TRI_FLAGS, G_TRI_MAT, STACK, \
+    closest_hit
 
 TILE = 16
 T_MAX = 3.689e19
@@ -77,7 +78,8 @@ def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shad
     The children are in rows V_RO/V_RD/V_RW and V_TO/V_TD/V_TW.
     """
     ft = cam.dtype.type
-    tri_mat, tri_flags, info_n, info_uv, info_lod = geo[7], geo[8], geo[9], geo[10], geo[11]
+    tri_mat, tri_flags, info_n, info_uv, info_lod = geo[G_TRI_MAT], geo[G_TRI_FLAGS], geo[G_INFO_N], \
+        geo[G_INFO_UV], geo[G_INFO_LOD]
     materials, lights, tex_table, tex_data = shade[0], shade[1], shade[3], shade[4]
     o, d, p, n, uv = v[V_O], v[V_D], v[V_P], v[V_N], v[V_UV]
     col, refl, refr, amb, diff = v[V_COL], v[V_REFL], v[V_REFR], v[V_AMB], v[V_DIFF]

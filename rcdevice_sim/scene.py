@@ -147,9 +147,14 @@ class SceneArrays:
         t = self._typed.get(dtype)
         if t is None:
             f = lambda a: np.ascontiguousarray(a, dtype=dtype)
-            t = (f(self.groups), f(self.node_split), self.node_index, self.node_axis, self.lists,
-                 f(self.tri), self.tri_axis, self.tri_mat, self.tri_flags, f(self.info_n),
-                 f(self.info_uv), f(self.info_lod))
+            itype = np.int32 if dtype.itemsize == 4 else np.int64
+            node_f = np.zeros((self.node_split.size, 2), dtype=dtype)
+            node_f[:, 0] = self.node_split
+            node_i = node_f.view(itype)
+            node_i[:, 1] = (self.node_index << 3) | self.node_axis
+            tri = np.concatenate([self.tri, self.tri_axis[:, None].astype(np.float32)], axis=1)
+            t = (f(self.groups), node_f, node_i, self.lists.astype(np.int32), f(tri),
+                 self.tri_mat, self.tri_flags, f(self.info_n), f(self.info_uv), f(self.info_lod))
             self._typed[dtype] = t
         return t
 

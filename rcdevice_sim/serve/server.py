@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import Counter
 from concurrent.futures import Future, ThreadPoolExecutor, wait
 from enum import Enum
+from typing import Callable
 
 import numpy as np
 
@@ -45,7 +47,9 @@ class LinkServer:
     """Serves ``device`` on ``stream``; one instance per connection (or per serial port).
 
     ``stats`` counts requests (executed), duplicates (answered from the cache or with BUSY),
-    nacks, crc_errors, garbage_bytes and busy_sent.
+    nacks, crc_errors, garbage_bytes and busy_sent; ``ops`` counts executed requests by
+    opcode name. ``on_request``, if set, is called with every request about to be executed
+    (the serving thread; a new host announces itself with INFO).
     """
 
     def __init__(self, device: DeviceModel, stream: ByteStream, *,
@@ -58,6 +62,8 @@ class LinkServer:
         self.name = name
         self.stats = dict.fromkeys(("requests", "duplicates", "nacks", "crc_errors", "garbage_bytes",
                                     "busy_sent"), 0)
+        self.ops: Counter[str] = Counter()
+        self.on_request: Callable[[Frame], None] | None = None
         self._decoder = Decoder(max_payload)
         self._executor: ThreadPoolExecutor | None = None
         self._cached: tuple[Frame, bytes] | None = None
@@ -153,10 +159,13 @@ class LinkServer:
 
     def _start(self, req: Frame) -> None:
         """Run ``req`` on the worker; answer now if it completes within one keepalive interval."""
+        if self.on_request is not None:
+            self.on_request(req)
         cancel = threading.Event()
         future = self._executor.submit(self._execute, req, cancel)
         self._running = (req, future, cancel)
         self.stats["requests"] += 1
+        self.ops[_op_name(req.op)] += 1
         if wait([future], timeout=self.keepalive_interval).done:
             self._finish_running()
         else:
@@ -242,6 +251,35 @@ class LinkServer:
                 return Kind.NACK, Nack.WAIT_TIMEOUT, waited
             cancel.wait(min(delay, deadline - now))
             delay = min(delay * 2, 0.005)
+
+
+def refuse(stream: ByteStream, message: str, linger: float = 1.0) -> int:
+    """Answer every request arriving within ``linger`` seconds with NACK IN_USE and
+    ``message``, so a host that cannot be served learns why; returns the requests refused.
+
+    The caller closes the stream afterwards. Used for a second host while one is connected.
+    """
+    decoder = Decoder()
+    refused = 0
+    deadline = time.monotonic() + linger
+    payload = message.encode()[:DEVICE_MAX_PAYLOAD]
+    try:
+        while (left := deadline - time.monotonic()) > 0:
+            for item in decoder.feed(stream.read(READ_CHUNK, min(left, POLL))):
+                if isinstance(item, Frame) and item.kind == Kind.REQUEST:
+                    stream.write(encode(Frame(Kind.NACK, item.op, item.seq, item.addr, item.arg,
+                                              payload, Nack.IN_USE)))
+                    refused += 1
+    except (StreamClosed, LinkTimeout):
+        pass
+    return refused
+
+
+def _op_name(op: int) -> str:
+    try:
+        return Op(op).name
+    except ValueError:
+        return f"op{op}"
 
 
 def _sized(payload: bytes, expected: int) -> Answer:

@@ -3,14 +3,17 @@ for ``usbsim://``) and a pseudo-terminal master (``serial://`` on a pty).
 
 ``SocketStream`` is the device side of a TCP or unix-socket connection, which pyserial
 cannot accept; ``FdStream``/``pty_stream`` the device side of a pseudo-terminal that a host
-opens as a serial port. ``listen_tcp``/``listen_unix`` make the listening sockets.
+opens as a serial port. ``listen_tcp``/``listen_unix`` make the listening sockets and
+``is_loopback`` tells whether an address keeps the device on this machine.
 """
 from __future__ import annotations
 
 import errno
+import ipaddress
 import os
 import select
 import socket
+import stat
 import time
 import tty
 
@@ -135,3 +138,50 @@ def pty_stream() -> tuple[FdStream, str]:
     master, slave = os.openpty()
     tty.setraw(slave)
     return FdStream(master, also_close=(slave,)), os.ttyname(slave)
+
+
+LOOPBACK_NAMES = ("localhost", "127.0.0.1", "::1")
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` (a name or an address) is this machine only (127/8, ::1, localhost)."""
+    if host in LOOPBACK_NAMES:
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def listen_tcp(host: str, port: int) -> socket.socket:
+    """A listening TCP socket on ``host:port`` (port 0: the system picks one)."""
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    return socket.create_server((host, port), family=family, backlog=4)
+
+
+def listen_unix(path: str) -> socket.socket:
+    """A listening unix stream socket at ``path`` (the virtual USB device's cable).
+
+    A socket file left by a server that died is replaced; anything else at ``path``, or a
+    live server on it, is an error (OSError naming it).
+    """
+    if os.path.exists(path):
+        if not stat.S_ISSOCK(os.stat(path).st_mode):
+            raise OSError(errno.EEXIST, f"{path} exists and is not a socket")
+        probe = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        try:
+            probe.connect(path)
+        except OSError:
+            os.unlink(path)  # stale: nobody listens
+        else:
+            raise OSError(errno.EADDRINUSE, f"a server already listens on {path}")
+        finally:
+            probe.close()
+    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        sock.bind(path)
+        sock.listen(4)
+    except OSError:
+        sock.close()
+        raise
+    return sock

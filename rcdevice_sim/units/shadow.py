@@ -24,8 +24,9 @@ import numpy as np
 from .jit import helper, kernel
 
 from .texture import SLOT_DIFFUSE, TT_ENABLE, bilinear
-from .traversal import C_NODES, C_TRIS, ERR_NONE, ERR_STACK, ERR_WATCHDOG, ULP5, box_interval, \
-    node_step, wald_test
+from .traversal import C_NODES, C_TRIS, ERR_NONE, ERR_STACK, ERR_WATCHDOG, G_GROUPS, G_INFO_UV, \
+    G_LISTS, G_NODE_F, G_NODE_I, G_TRI, G_TRI_FLAGS, G_TRI_MAT, ULP5, box_interval, node_step, \
+    wald_test
 
 M_TRANS = 12
 FLAG_TRANSMITTANCE_SHADOW, FLAG_TEXTURE_ONLY, FLAG_TEXTURE_ALPHA_SHADOW = 1, 2, 4
@@ -36,7 +37,7 @@ C_TEXTURE_SHADOW = 7
 @helper
 def _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters):
     """Multiply ``tau`` by the factor of occluder ``p`` hit at barycentrics (b, gm)."""
-    tri_mat, tri_flags, info_uv = geo[7], geo[8], geo[10]
+    tri_mat, tri_flags, info_uv = geo[G_TRI_MAT], geo[G_TRI_FLAGS], geo[G_INFO_UV]
     materials, transmit, tex_table, tex_data = shade[0], shade[2], shade[3], shade[4]
     ft = tau.dtype.type
     flags = tri_flags[p]
@@ -76,12 +77,15 @@ def transmittance(o, d, inv_d, tmin, length, exclude, geo, shade, color_shadow, 
 
     Returns a SIMX error code (0 none, 5 watchdog, 6 stack overflow).
     """
-    groups, node_split, node_index, node_axis, lists, tri, tri_axis = geo[:7]
+    groups, node_f, node_i, lists, tri = geo[G_GROUPS], geo[G_NODE_F], geo[G_NODE_I], \
+        geo[G_LISTS], geo[G_TRI]
     ft = tau.dtype.type
     tol = ft(ULP5)
     err = ERR_NONE
     steps = 0
     last_t = ft(-1.0)
+    n_nodes = 0
+    n_tris = 0
     for g in range(groups.shape[0]):
         t0, t1, hit = box_interval(o, inv_d, groups, g, tmin, length)
         if not hit:
@@ -93,36 +97,42 @@ def transmittance(o, d, inv_d, tmin, length, exclude, geo, shade, color_shadow, 
                 break
             steps += 1
             if steps > watchdog:
-                return ERR_WATCHDOG
-            counters[C_NODES] += 1
-            if node_axis[node] < 3:
-                node, t1, sp, ovf = node_step(node, o, d, inv_d, t0, t1, length, node_split,
-                                              node_index, node_axis, stack_node, stack_t0,
-                                              stack_t1, sp)
+                err = ERR_WATCHDOG
+                break
+            n_nodes += 1
+            meta = np.int64(node_i[node, 1])
+            if meta & 7 < 3:
+                node, t1, sp, ovf = node_step(node, meta, o, d, inv_d, t0, t1, length, node_f,
+                                              stack_node, stack_t0, stack_t1, sp)
                 if ovf:
                     err = ERR_STACK
                 continue
-            first = node_index[node]
-            count = np.int64(node_split[node])
+            first = meta >> 3
+            count = np.int64(node_f[node, 0])
             steps += count
             lo = t0 - tol * abs(t0)
             hi = t1 + ft(2.0) * tol * abs(t1)
             for e in range(first, first + count):
-                p = lists[e]
+                p = np.int64(lists[e])
                 if p == exclude:
                     continue
-                counters[C_TRIS] += 1
-                t, b, gm, ok = wald_test(tri, p, tri_axis[p], o, d)
-                if not ok or not (t >= tmin and t <= length and t >= lo and t < hi) or t == last_t:
+                n_tris += 1
+                t, b, gm, ok = wald_test(tri, p, o, d, max(tmin, lo), min(length, hi))
+                if not ok or not t < hi or t == last_t:
                     continue
                 last_t = t
                 _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters)
                 if tau[0] == 0 and tau[1] == 0 and tau[2] == 0:
-                    return err
-            if sp == 0:
+                    sp = -1
+                    break
+            if sp <= 0:
                 break
             sp -= 1
             node = stack_node[sp]
             t0 = stack_t0[sp]
             t1 = stack_t1[sp]
+        if err == ERR_WATCHDOG or sp < 0:
+            break
+    counters[C_NODES] += n_nodes
+    counters[C_TRIS] += n_tris
     return err

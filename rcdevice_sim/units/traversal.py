@@ -34,12 +34,21 @@ ERR_NONE, ERR_WATCHDOG, ERR_STACK = 0, 5, 6
 C_NODES, C_TRIS = 0, 1
 """Counter slots this unit increments (see pipeline.COUNTERS)."""
 
+# the scene tuple the kernels take (scene.SceneArrays.kernel_tuple)
+G_GROUPS, G_NODE_F, G_NODE_I, G_LISTS, G_TRI, G_TRI_MAT, G_TRI_FLAGS, G_INFO_N, G_INFO_UV, \
+    G_INFO_LOD = range(10)
+"""groups (G, 7) float: min, max, root; node_f (M, 2) float: split or count in column 0;
+node_i: the same memory as integers, column 1 = index << 3 | axis (one cache line per node);
+lists int32; tri (P, 10) float: bd cd bnu bnv cnu cnv nd nu nv and the projection axis."""
+TRI_AXIS = 9
+
 
 @helper
 def box_interval(o, inv_d, groups, g, tmin, tmax):
     """(t0, t1, hit) of the slab test of group row ``g`` (min xyz, max xyz, root)."""
-    near = -np.inf
-    far = np.inf
+    ft = groups.dtype.type
+    near = ft(-np.inf)
+    far = ft(np.inf)
     for a in range(3):
         t1 = (groups[g, a] - o[a]) * inv_d[a]
         t2 = (groups[g, 3 + a] - o[a]) * inv_d[a]
@@ -54,23 +63,27 @@ def box_interval(o, inv_d, groups, g, tmin, tmax):
 
 
 @helper
-def wald_test(tri, p, axis, o, d):
+def wald_test(tri, p, o, d, tlo, thi):
     """(t, beta, gamma, ok) of the Wald test on record row ``p`` of ``tri``.
 
-    Record columns: bd cd bnu bnv cnu cnv nd nu nv; ``axis`` the projection axis k.
+    Record columns: bd cd bnu bnv cnu cnv nd nu nv, projection axis k. A hit distance
+    outside [tlo, thi] is rejected before the barycentrics are computed.
     """
     ft = tri.dtype.type
-    k = axis
-    u = k + 1 if k < 2 else 0
-    v = k + 2 if k < 1 else k - 1
-    den = d[k] + tri[p, 7] * d[u] + tri[p, 8] * d[v]
+    r = tri[np.uint64(p)]
+    k = np.uint64(r[TRI_AXIS])
+    u = k + np.uint64(1) if k < 2 else np.uint64(0)
+    v = k + np.uint64(2) if k < 1 else k - np.uint64(1)
+    den = d[k] + r[7] * d[u] + r[8] * d[v]
     if den == 0:
         return ft(0.0), ft(0.0), ft(0.0), False
-    t = (tri[p, 6] - o[k] - (tri[p, 7] * o[u] + tri[p, 8] * o[v])) / den
+    t = (r[6] - o[k] - (r[7] * o[u] + r[8] * o[v])) / den
+    if not (t >= tlo and t <= thi):
+        return t, ft(0.0), ft(0.0), False
     hu = o[u] + t * d[u]
     hv = o[v] + t * d[v]
-    beta = tri[p, 0] + tri[p, 2] * hu + tri[p, 3] * hv
-    gamma = tri[p, 1] + tri[p, 4] * hu + tri[p, 5] * hv
+    beta = r[0] + r[2] * hu + r[3] * hv
+    gamma = r[1] + r[4] * hu + r[5] * hv
     eps = ft(BARY_EPS)
     ok = beta >= -eps and gamma >= -eps and beta + gamma <= ft(1.0) + eps
     return t, beta, gamma, ok
@@ -89,15 +102,14 @@ def inside_score(beta, gamma):
 
 
 @helper
-def node_step(node, o, d, inv_d, t0, t1, t_hit, node_split, node_index, node_axis,
-              stack_node, stack_t0, stack_t1, sp):
+def node_step(node, meta, o, d, inv_d, t0, t1, t_hit, node_f, stack_node, stack_t0, stack_t1, sp):
     """One inner-node step (5.4): (next node, its t1, stack pointer, overflowed)."""
-    ft = node_split.dtype.type
-    axis = node_axis[node]
-    s = node_split[node]
+    ft = node_f.dtype.type
+    axis = np.uint64(meta & 7)
+    s = node_f[np.uint64(node), 0]
     tp = (s - o[axis]) * inv_d[axis]
     left = node + 1
-    right = node_index[node]
+    right = meta >> 3
     if o[axis] < s or (o[axis] == s and d[axis] <= 0):
         near, far = left, right
     else:
@@ -110,9 +122,10 @@ def node_step(node, o, d, inv_d, t0, t1, t_hit, node_split, node_index, node_axi
     overflow = False
     if tp < t_hit:
         if sp < stack_node.shape[0]:
-            stack_node[sp] = far
-            stack_t0[sp] = max(t0, tp)
-            stack_t1[sp] = t1
+            i = np.uint64(sp)
+            stack_node[i] = far
+            stack_t0[i] = max(t0, tp)
+            stack_t1[i] = t1
             sp += 1
         else:
             overflow = True
@@ -124,16 +137,20 @@ def closest_hit(o, d, inv_d, tmin, tmax, exclude, geo, watchdog, stack_node, sta
                 stack_t1, counters):
     """Closest hit of a ray over every group: (prim, t, beta, gamma, error).
 
-    ``geo`` is the scene tuple of ``scene.SceneArrays.kernel_tuple``; ``exclude`` the
-    primitive the ray starts from (-1 for primary rays).
+    ``geo`` is the scene tuple (G_* above); ``exclude`` the primitive the ray starts from
+    (-1 for primary rays). Node steps and triangle tests are added to ``counters``.
     """
-    groups, node_split, node_index, node_axis, lists, tri, tri_axis = geo[:7]
+    groups, node_f, node_i, lists, tri = geo[G_GROUPS], geo[G_NODE_F], geo[G_NODE_I], \
+        geo[G_LISTS], geo[G_TRI]
+    ft = tri.dtype.type
     best_prim = -1
-    best_t = tmax
-    best_b = tmax * 0
-    best_g = tmax * 0
+    best_t = ft(tmax)
+    best_b = ft(0.0)
+    best_g = ft(0.0)
     err = ERR_NONE
     steps = 0
+    n_nodes = 0
+    n_tris = 0
     for g in range(groups.shape[0]):
         t0, t1, hit = box_interval(o, inv_d, groups, g, tmin, best_t)
         if not hit:
@@ -147,24 +164,24 @@ def closest_hit(o, d, inv_d, tmin, tmax, exclude, geo, watchdog, stack_node, sta
             if steps > watchdog:
                 err = ERR_WATCHDOG
                 break
-            counters[C_NODES] += 1
-            if node_axis[node] < 3:
-                node, t1, sp, ovf = node_step(node, o, d, inv_d, t0, t1, best_t, node_split,
-                                              node_index, node_axis, stack_node, stack_t0,
-                                              stack_t1, sp)
+            n_nodes += 1
+            meta = np.int64(node_i[np.uint64(node), 1])
+            if meta & 7 < 3:
+                node, t1, sp, ovf = node_step(node, meta, o, d, inv_d, t0, t1, best_t, node_f,
+                                              stack_node, stack_t0, stack_t1, sp)
                 if ovf:
                     err = ERR_STACK
                 continue
-            first = node_index[node]
-            count = np.int64(node_split[node])
+            first = meta >> 3
+            count = np.int64(node_f[np.uint64(node), 0])
             steps += count
             for e in range(first, first + count):
-                p = lists[e]
+                p = np.int64(lists[np.uint64(e)])
                 if p == exclude:
                     continue
-                counters[C_TRIS] += 1
-                t, b, gm, ok = wald_test(tri, p, tri_axis[p], o, d)
-                if not ok or not t >= tmin:
+                n_tris += 1
+                t, b, gm, ok = wald_test(tri, p, o, d, tmin, best_t)
+                if not ok:
                     continue
                 if t < best_t or (t == best_t and best_prim >= 0 and
                                   inside_score(b, gm) > inside_score(best_b, best_g)):
@@ -175,9 +192,12 @@ def closest_hit(o, d, inv_d, tmin, tmax, exclude, geo, watchdog, stack_node, sta
             if sp == 0:
                 break
             sp -= 1
-            node = stack_node[sp]
-            t0 = stack_t0[sp]
-            t1 = stack_t1[sp]
+            i = np.uint64(sp)
+            node = stack_node[i]
+            t0 = stack_t0[i]
+            t1 = stack_t1[i]
         if err == ERR_WATCHDOG:
             break
+    counters[C_NODES] += n_nodes
+    counters[C_TRIS] += n_tris
     return best_prim, best_t, best_b, best_g, err

@@ -1,0 +1,214 @@
+"""Ray casting throughput of the device model against Embree, on the same rays, in one run.
+
+Scene: a UV sphere of about 100k triangles filling most of an 800x480 view, primary rays
+only, lighting off (the default light, shadows off, no secondary rays). Measured:
+* this device (inproc, the f24 and f64 variants): Mrays/s of a frame (the device's own
+  time: register latch, scene cache check, kernel, counters; not the readback);
+* Embree (embreex, rtcIntersect per ray) on the very rays the device generates, in one
+  thread and in 2 worker processes (embreex holds the GIL, so threads cannot run in
+  parallel; each process builds its own scene, the timed section is the tracing only);
+* the device with 4 point lights and shadows on (4 shadow rays per hit);
+* first-frame compile time, cold (an empty NUMBA_CACHE_DIR in a temp dir, measured in a
+  subprocess) and cached (a second subprocess on the same cache).
+The kd tree comes from rcddk.kdtree.build_kdtree (the SAH builder) when importable, else
+from the single-leaf rcddk.tree.build_tree, and the table says which.
+
+    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.trace [--quick]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import multiprocessing as mp
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+W, H = 800, 480
+
+
+def sphere(n_target: int = 100_000) -> np.ndarray:
+    n = int(math.sqrt(n_target / 2))
+    th = np.linspace(0, np.pi, n + 1)
+    ph = np.linspace(0, 2 * np.pi, n + 1)
+    t, p = np.meshgrid(th, ph, indexing="ij")
+    pts = np.stack([np.sin(t) * np.cos(p), np.cos(t), np.sin(t) * np.sin(p)], -1)
+    a, b, c, d = pts[:-1, :-1], pts[1:, :-1], pts[1:, 1:], pts[:-1, 1:]
+    tris = np.concatenate([np.stack([a, c, b], 2).reshape(-1, 3, 3),
+                           np.stack([a, d, c], 2).reshape(-1, 3, 3)])
+    area = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
+    return tris[area > 1e-12].astype(np.float32)
+
+
+def make_driver(tris, precision="f24", lights=0):
+    import rcddk.driver as drv
+    from rchal.hal import Hal
+    from rchal.transports.inproc import InprocTransport
+    from rcdevice_sim.device import Device
+    from rcddk.scene import Camera, Light, Material, TriangleSet
+    tree_name = "rcddk.tree.build_tree (single leaf)"
+    try:
+        from rcddk.kdtree import build_kdtree
+        drv.build_tree = build_kdtree
+        tree_name = "rcddk.kdtree.build_kdtree (SAH)"
+    except ImportError:
+        pass
+    dev = Device(memory_bytes=256 << 20, precision=precision)
+    d = drv.Driver(Hal(InprocTransport(dev)), W, H)
+    near = 0.1
+    vh = 2 * near * math.tan(math.radians(30))
+    d.camera = Camera((0, 0, 2.6), (0, 0, 0), (0, 1, 0), near, vh * W / H, vh)
+    d.options.shadow = lights > 0
+    d.options.ray_bounce = 0
+    d.set_material(0, Material((0.2, 0.2, 0.2), (0.8, 0.8, 0.8), (0, 0, 0)))
+    if lights:
+        d.lights = [Light(position=(3 * math.cos(k), 2.0, 3 * math.sin(k) + 1), ambient=(0.05,) * 3,
+                          diffuse=(0.3, 0.3, 0.3)) for k in range(lights)]
+    d.set_static(TriangleSet(tris))
+    return d, dev, tree_name
+
+
+def device_rate(d, frames=5):
+    d.render()
+    times = []
+    for _ in range(frames):
+        d.render()
+        times.append(d.times.render)
+    t = float(np.median(times))
+    return W * H / t / 1e6, t
+
+
+def primary_rays(d):
+    """The device's primary rays, from its registers (ALGORITHMS 4.1)."""
+    from rchal.spec.registers import CONTROL, OPTION
+    dev = d.hal.transport.device
+    opt = OPTION.unpack(dev.regs.block_words(OPTION))
+    ctl = CONTROL.unpack(dev.regs.block_words(CONTROL))
+    b = [np.array([opt[f"basis{i}_{c}"] for c in "xyz"], np.float64) for i in range(3)]
+    xs, ys = np.meshgrid(np.arange(W), np.arange(H))
+    dx = ctl["start_x"] + xs * ctl["pixel_size_x"]
+    dy = ctl["start_y"] + ys * ctl["pixel_size_y"]
+    dirs = dx[..., None] * b[0] + dy[..., None] * b[1] - opt["distance"] * b[2]
+    dirs /= np.linalg.norm(dirs, axis=-1, keepdims=True)
+    eye = np.array([opt["eye_x"], opt["eye_y"], opt["eye_z"]], np.float32)
+    return (np.ascontiguousarray(np.broadcast_to(eye, (W * H, 3)), dtype=np.float32),
+            np.ascontiguousarray(dirs.reshape(-1, 3), dtype=np.float32))
+
+
+def _embree_worker(tris, o, dirs, barrier, out, k):
+    from embreex import rtcore_scene as rtcs
+    from embreex.mesh_construction import TriangleMesh
+    scene = rtcs.EmbreeScene()
+    TriangleMesh(scene, tris)
+    scene.run(o[:1000], dirs[:1000])
+    barrier.wait()
+    t = time.perf_counter()
+    scene.run(o, dirs)
+    out[k] = time.perf_counter() - t
+
+
+def embree_rates(tris, o, dirs, frames=3):
+    from embreex import rtcore_scene as rtcs
+    from embreex.mesh_construction import TriangleMesh
+    scene = rtcs.EmbreeScene()
+    TriangleMesh(scene, tris)
+    scene.run(o[:1000], dirs[:1000])
+    ts = []
+    for _ in range(frames):
+        t = time.perf_counter()
+        ids = scene.run(o, dirs)
+        ts.append(time.perf_counter() - t)
+    one = len(o) / min(ts) / 1e6
+    ctx = mp.get_context("fork")
+    best = None
+    for _ in range(frames):
+        barrier = ctx.Barrier(2)
+        out = ctx.Array("d", 2)
+        half = len(o) // 2
+        procs = [ctx.Process(target=_embree_worker, args=(tris, o[s], dirs[s], barrier, out, k))
+                 for k, s in enumerate((slice(0, half), slice(half, None)))]
+        for p in procs:
+            p.start()
+        for p in procs:
+            p.join()
+        wall = max(out[0], out[1])
+        best = wall if best is None else min(best, wall)
+    return one, len(o) / best / 1e6, ids
+
+
+_COMPILE_SNIPPET = """
+import sys, time
+sys.path.insert(0, {root!r})
+t0 = time.perf_counter()
+from bench.trace import sphere, make_driver
+d, dev, _ = make_driver(sphere(2000), lights=1)
+d.options.ray_bounce = 2
+t1 = time.perf_counter(); d.render(); t2 = time.perf_counter()
+print(t2 - t1)
+"""
+
+
+def compile_times():
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    code = _COMPILE_SNIPPET.format(root=root)
+    out = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for _ in range(2):
+            r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                               timeout=900)
+            if r.returncode:
+                raise RuntimeError(r.stderr)
+            out.append(float(r.stdout.strip().splitlines()[-1]))
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="skip the compile-time subprocesses")
+    args = ap.parse_args(argv)
+    import numba
+    tris = sphere()
+    d, dev, tree_name = make_driver(tris)
+    rows = []
+    t0 = time.perf_counter()
+    d.render()
+    build = d.times.extra.get("static_build", float("nan"))
+    f24, t24 = device_rate(d)
+    hits_dev = (d.read_framebuffer().reshape(-1, 3).max(axis=1) > 0).mean()
+    o, dirs = primary_rays(d)
+    emb1, emb2, ids = embree_rates(tris, o, dirs)
+    from rchal.spec.registers import SIMX
+    d.hal.write32(SIMX.addr("variant"), 1)
+    f64, t64 = device_rate(d)
+    d.hal.write32(SIMX.addr("variant"), 0)
+    dl, dev_l, _ = make_driver(tris, lights=4)
+    fl, tl = device_rate(dl)
+    rep = dl.report()
+    rows.append(("scene", f"{len(tris)} triangles, {W}x{H}, tree: {tree_name}"))
+    rows.append(("hit fraction device / embree", f"{hits_dev:.4f} / {(ids >= 0).mean():.4f}"))
+    rows.append(("device f24 primary", f"{f24:7.2f} Mrays/s  ({t24 * 1e3:.1f} ms/frame, "
+                                       f"{numba.get_num_threads()} threads)"))
+    rows.append(("device f64 primary", f"{f64:7.2f} Mrays/s  ({t64 * 1e3:.1f} ms/frame)"))
+    rows.append(("embree 1 thread", f"{emb1:7.2f} Mrays/s"))
+    rows.append(("embree 2 processes", f"{emb2:7.2f} Mrays/s"))
+    rows.append(("ratio device f24 / embree 2", f"{f24 / emb2:7.2f}  (target >= 0.5)"))
+    rays_l = sum(rep[f"ray_count_{k}"] for k in range(6))
+    rows.append(("device f24, 4 shadowed lights", f"{W * H / tl / 1e6:7.2f} Mpixels/s, "
+                                                  f"{rays_l / tl / 1e6:.2f} Mrays/s (incl. shadow rays)"))
+    if not args.quick:
+        cold, warm = compile_times()
+        rows.append(("first frame, cold cache", f"{cold:7.1f} s (compile of the f24 kernels)"))
+        rows.append(("first frame, cached", f"{warm:7.2f} s"))
+    width = max(len(r[0]) for r in rows)
+    print(f"bench/trace.py  ({time.perf_counter() - t0:.0f} s)")
+    for k, v in rows:
+        print(f"  {k:<{width}}  {v}")
+
+
+if __name__ == "__main__":
+    main()
