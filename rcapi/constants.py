@@ -14,6 +14,7 @@ RC_STENCIL_BUFFER_BIT = 0x00000400
 RC_COLOR_BUFFER_BIT = 0x00004000
 RC_FALSE = 0x0
 RC_TRUE = 0x1
+RC_OES_matrix_palette = 1
 
 # Primitive modes (BeginMode)
 RC_POINTS = 0x0000
