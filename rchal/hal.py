@@ -11,7 +11,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from .spec.registers import Block
+from .spec.registers import U, Block
 from .transport import ProgressCallback, Transport, TransportError
 
 MemWriteObserver = Callable[[int, int], None]
@@ -71,8 +71,20 @@ class Hal:
                  index: int = 0, poll: float = 0.0005) -> float:
         """Poll until field ``name`` equals ``value``; returns the seconds waited.
 
-        Raises DeviceTimeout naming the register after ``timeout`` seconds.
+        Raises DeviceTimeout naming the register after ``timeout`` seconds. A transport that
+        can wait on the device side (``wait_reg``, the link's WAIT_IRQ) is asked to, so the
+        wait costs one exchange instead of a REG_READ per poll.
         """
+        f = block.field(name)
+        wait_reg = getattr(self.transport, "wait_reg", None)
+        if wait_reg is not None and f.kind == U:
+            result = wait_reg(block.offset(index) + f.offset, f.mask, (int(value) << f.lsb) & f.mask, timeout)
+            if result.reached:
+                return result.waited
+            raise DeviceTimeout(
+                f"timed out after {timeout:.3g} s waiting for {block.name}.{name} "
+                f"(byte {block.offset(index) + f.offset:#07x}, bits {f.msb}:{f.lsb}) "
+                f"to become {value}; it is {(result.word & f.mask) >> f.lsb}")
         t0 = time.monotonic()
         delay = poll
         while True:

@@ -4,7 +4,7 @@ One carrier per server, named by an option; the first line on stdout is the URL 
 (flushed, so a test or a script can start the server and read it), everything else is the
 session log on stderr:
 
-- ``--pty``: a pseudo-terminal; prints ``serial:///dev/pts/N``. Hosts open it in turn; a
+- ``--pty``: a pseudo-terminal; prints ``serial:///dev/pts/N?baud=3000000``. Hosts open it in turn; a
   host leaving is silence, as on a real line.
 - ``--tcp HOST:PORT``: a TCP listener (port 0: the system picks one); prints
   ``socket://HOST:PORT``.
@@ -47,6 +47,9 @@ PTY_IDLE = 5.0
 """Seconds of silence on a pty after which the session is logged as ended."""
 REFUSE_LINGER = 1.0
 """Seconds a refused host's requests are answered NACK IN_USE before its connection closes."""
+PTY_BAUD = 3_000_000
+"""Baud rate the printed serial:// URL names: a pty has no line rate, but the host sizes its
+frames to 50 ms of wire time, and 3 Mbaud (a fast USB-UART) gives 14912-byte payloads."""
 STOP_JOIN = 120.0
 """Seconds to wait for a running device call (a frame) to end on SIGTERM."""
 
@@ -147,7 +150,7 @@ def _refuse(stream: SocketStream, peer: str, busy_with: str) -> None:
 def serve_pty(device, stop: threading.Event, announce: Callable[[str], None]) -> None:
     """One LinkServer on a pty for the server's life; a session is logged per host."""
     stream, path = pty_stream()
-    announce(f"serial://{path}")
+    announce(f"serial://{path}?baud={PTY_BAUD}")
     try:
         while not stop.is_set():
             server = LinkServer(device, stream)

@@ -69,6 +69,7 @@ class Nack(IntEnum):
     BAD_VERSION = 7
     UNSUPPORTED = 8
     WAIT_TIMEOUT = 9
+    IN_USE = 10
 
 
 @dataclass(frozen=True)
