@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from rcddk.textures import mip_chain
 from . import args
 from .buffers import raw_bytes
 from .constants import (RC_BYTE, RC_CLAMP_TO_EDGE, RC_GENERATE_MIPMAP, RC_LINEAR,
@@ -66,16 +67,6 @@ class TextureState:
                 out.append(name)
             name += 1
         return out
-
-
-def mip_chain(level0: np.ndarray) -> list[np.ndarray]:
-    """Level 0 and its 2x2 box-filtered levels (sum >> 2 per byte) down to min side 8."""
-    levels = [level0]
-    while min(levels[-1].shape[:2]) > 8:
-        p = levels[-1].astype(np.uint16)
-        s = p[0::2, 0::2] + p[1::2, 0::2] + p[0::2, 1::2] + p[1::2, 1::2]
-        levels.append((s >> 2).astype(np.uint8))
-    return levels
 
 
 def decode_pixels(raw: np.ndarray, width: int, height: int, fmt: int, type_: int,

@@ -52,6 +52,16 @@ def tile_level(level: np.ndarray) -> np.ndarray:
     return words
 
 
+def mip_chain(level0: np.ndarray) -> list[np.ndarray]:
+    """Level 0 and its 2x2 box-filtered levels (sum >> 2 per byte) down to min side 8."""
+    levels = [level0]
+    while min(levels[-1].shape[:2]) > 8:
+        p = levels[-1].astype(np.uint16)
+        s = p[0::2, 0::2] + p[1::2, 0::2] + p[0::2, 1::2] + p[1::2, 1::2]
+        levels.append((s >> 2).astype(np.uint8))
+    return levels
+
+
 def texture_image(levels: list[np.ndarray]) -> tuple[np.ndarray, int, int]:
     """All levels as one DWORD image, and log2 width, height of level 0."""
     h, w = levels[0].shape[:2]

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from rcapi import *  # noqa: F401,F403
-from rcapi.textures import decode_pixels, mip_chain
+from rcapi.textures import decode_pixels
+from rcddk.textures import mip_chain
 from rcddk.textures import texture_image, texture_word, TextureUpload
 from rchal.spec.records import texel_index
 from rcapi_state import no_error, snapshot
