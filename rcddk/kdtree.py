@@ -77,6 +77,8 @@ number from packed nodes with the stored split values.
 """
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -100,7 +102,11 @@ MAX_TDN = 512         # m_dwMaxTDN: a child with N <= 512 switches to the exact 
 N_PLANES = 15         # binned candidates per axis
 _F32_SIXTEEN = np.float32(16.0)
 
-_BINNED, _EXACT = 0, 1
+_JOB = 255            # placeholder axis of an upper-tree node whose subtree is an exact job
+_PAR_MIN = 16384      # binned nodes with at least this many triangles count in parallel
+_PAR_CHUNKS = 16
+THREADS = max(1, min(4, os.cpu_count() or 1))
+"""Threads for the exact subtrees (numba nogil); the result does not depend on it."""
 _LEFT, _RIGHT, _BOTH = 1, 2, 3
 _QMASK = np.uint32(0xFFFFFF80)
 _F24_SAT_POS = np.uint32((191 << 23) | (0xFFFF << 7))   # decode of 0x7FFFFF
@@ -115,14 +121,8 @@ def triangle_bounds(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     f24 value); -0.0 is normalised to +0.0 so that equal positions compare and sort equal.
     For N = 0 the scene box is the origin.
     """
-    v = _check_vertices(vertices)
-    lo = v.min(axis=1)
-    hi = v.max(axis=1)
-    if v.shape[0]:
-        smin, smax = lo.min(axis=0), hi.max(axis=0)
-    else:
-        smin = smax = np.zeros(3, np.float32)
-    return _quantise_bits(lo), _quantise_bits(hi), smin.astype(np.float32), smax.astype(np.float32)
+    lo, hi, *_, smin, smax = _bounds_kernel(_check_vertices(vertices))
+    return lo.T, hi.T, smin, smax
 
 
 def root_box(scene_min: np.ndarray, scene_max: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -285,6 +285,71 @@ def _binned_planes(bmin, bmax, q):
     _f24q_inplace(q)
 
 
+@njit(cache=True, inline="always")
+def _guess(x, base, inv):
+    """Estimate of the plane count below x (exact answer found by _fix_le / _fix_lt)."""
+    r = (np.float64(x) - base) * inv
+    if r <= 0.0:
+        return 0
+    if r >= 15.0:
+        return 15
+    return int(r)
+
+
+@njit(cache=True, inline="always")
+def _fix_le(q, x, g):
+    """Number of the 15 sorted plane values <= x, starting from the estimate g."""
+    while g < 15 and q[g] <= x:
+        g += 1
+    while g > 0 and q[g - 1] > x:
+        g -= 1
+    return g
+
+
+@njit(cache=True, inline="always")
+def _fix_lt(q, x, g):
+    """Number of the 15 sorted plane values < x, starting from the estimate g."""
+    while g < 15 and q[g] < x:
+        g += 1
+    while g > 0 and q[g - 1] >= x:
+        g -= 1
+    return g
+
+
+@njit(cache=True)
+def _hist_serial(lo_a, hi_a, ids, k0, k1, q, hist_lo, hist_hi, diff):
+    # planes are about q[0] + i * step: count below x ~ (x - (q[0] - step)) / step
+    span = np.float64(q[14]) - np.float64(q[0])
+    inv = 14.0 / span if span > 0 else 0.0
+    base = np.float64(q[0]) - (span / 14.0)
+    for k in range(k0, k1):
+        t = ids[k]
+        lo = lo_a[t]
+        hi = hi_a[t]
+        j = _fix_le(q, lo, _guess(lo, base, inv))
+        kk = _fix_lt(q, hi, _guess(hi, base, inv))
+        hist_lo[j] += 1
+        hist_hi[kk] += 1
+        if lo == hi and j > kk:         # planar on planes kk+1 .. j (1-based)
+            diff[kk] += 1
+            diff[j] -= 1
+
+
+@njit(cache=True, parallel=True)
+def _hist_parallel(lo_a, hi_a, ids, n, q, hist_lo, hist_hi, diff):
+    nch = _PAR_CHUNKS
+    hl = np.zeros((nch, 16), np.int64)
+    hh = np.zeros((nch, 16), np.int64)
+    df = np.zeros((nch, 17), np.int64)
+    size = (n + nch - 1) // nch
+    for c in prange(nch):
+        _hist_serial(lo_a, hi_a, ids, min(n, c * size), min(n, (c + 1) * size), q, hl[c], hh[c], df[c])
+    for c in range(nch):
+        hist_lo += hl[c]
+        hist_hi += hh[c]
+        diff += df[c]
+
+
 @njit(cache=True)
 def _binned_axis(lo_a, hi_a, ids, n, bmin, bmax, sa, yzs, yz, c_leaf, q, counts):
     """Best binned plane of one axis: (cost, plane index 0..14 or -1).
@@ -292,24 +357,17 @@ def _binned_axis(lo_a, hi_a, ids, n, bmin, bmax, sa, yzs, yz, c_leaf, q, counts)
     Counting rules of 2.6 at the stored plane value q_i (see the module docstring):
     hi < q or (hi == q and lo < q) -> left; lo == hi == q -> left for planes 1-8, right for
     9-15; lo < q < hi -> both; otherwise right. Equivalently N_L = #{lo < q} (+ planar on
-    the plane for i <= 8) and N_R = #{hi > q} (+ planar on the plane for i >= 9).
-    counts (15, 2) receives N_L, N_R per plane (for tests).
+    the plane for i <= 8) and N_R = #{hi > q} (+ planar on the plane for i >= 9), counted
+    with a histogram over the 15 sorted plane values. counts (15, 2) receives N_L, N_R.
     """
     _binned_planes(bmin, bmax, q)
     hist_lo = np.zeros(16, np.int64)
     hist_hi = np.zeros(16, np.int64)
     diff = np.zeros(17, np.int64)
-    for k in range(n):
-        t = ids[k]
-        lo = lo_a[t]
-        hi = hi_a[t]
-        j = _count_le(q, lo)
-        kk = _count_lt(q, hi)
-        hist_lo[j] += 1
-        hist_hi[kk] += 1
-        if lo == hi and j > kk:         # planar on planes kk+1 .. j (1-based)
-            diff[kk] += 1
-            diff[j] -= 1
+    if n >= _PAR_MIN:
+        _hist_parallel(lo_a, hi_a, ids, n, q, hist_lo, hist_hi, diff)
+    else:
+        _hist_serial(lo_a, hi_a, ids, 0, n, q, hist_lo, hist_hi, diff)
     best = c_leaf
     best_i = -1
     cum_lo = 0
@@ -374,68 +432,48 @@ def _choose_binned(lo, hi, ids, n, box, q, counts, axis_cost, axis_pos):
 
 
 @njit(cache=True)
-def _sweep_axis(lo_a, hi_a, flo_a, fhi_a, okl_a, okh_a, S, E, n, bmin, bmax, sa, yzs, yz, c_leaf):
-    """2.7 sweep of one axis. Returns (cost, p*, f*, t*, is_end, N_L, N_R); t* = -1: none."""
+def _sweep_axis(lo_a, hi_a, flo_a, fhi_a, okl_a, okh_a, EV, n, bmin, bmax, sa, yzs, yz, c_leaf):
+    """2.7 sweep of one axis over its 2n events in merge order (see _sort_events).
+
+    Returns (cost, p*, f*, t*, is_end, N_L, N_R); t* = -1 when no candidate beats C_leaf.
+    """
     best = c_leaf
     bp = np.float32(0.0)
     bf = 0
     bt = -1
-    bend = False
+    bend = 0
     bnl = 0
     bnr = 0
     nl = 0
     nr = n
-    i_s = 0
-    i_e = 0
-    while i_e < n:
-        take_end = False
-        if i_s >= n:
-            take_end = True
-        else:
-            ts = S[i_s]
-            te = E[i_e]
-            ps = lo_a[ts]
-            pe = hi_a[te]
-            if pe < ps:
-                take_end = True
-            elif pe == ps:
-                if flo_a[ts] > fhi_a[te]:
-                    take_end = True
-                elif ts > te:
-                    take_end = True
-        if take_end:
-            t = E[i_e]
+    for k in range(2 * n):
+        ev = EV[k]
+        t = ev >> 1
+        is_end = ev & 1
+        if is_end:
             p = hi_a[t]
-            f = fhi_a[t]
-            ok = okh_a[t]
-            i_e += 1
-            nr -= 1
         else:
-            t = S[i_s]
             p = lo_a[t]
-            f = flo_a[t]
-            ok = okl_a[t]
-            i_s += 1
+        nr -= is_end
         if p >= bmax:
             break
-        if p > bmin and ok:
+        if p > bmin and (okh_a[t] if is_end else okl_a[t]):
             c = _split_cost(sa, yzs, yz, p - bmin, nl, nr)
             if c <= best:
                 best = c
                 bp = p
-                bf = f
+                bf = fhi_a[t] if is_end else flo_a[t]
                 bt = t
-                bend = take_end
+                bend = is_end
                 bnl = nl
                 bnr = nr
-        if not take_end:
-            nl += 1
-    return best, bp, bf, bt, bend, bnl, bnr
+        nl += 1 - is_end
+    return best, bp, bf, bt, bend != 0, bnl, bnr
 
 
 @njit(cache=True)
-def _choose_exact(lo, hi, flo, fhi, okl, okh, lists, off, n, box, axis_cost, axis_pos):
-    """Exact split of a node (2.5 + 2.7) over its six sorted lists at lists[off:off+6n].
+def _choose_exact(lo, hi, flo, fhi, okl, okh, events, off, n, box, axis_cost, axis_pos):
+    """Exact split of a node (2.5 + 2.7) over its three event lists at events[off:off+6n].
 
     Returns (axis or -1, p*, f*, t*, is_end, N_L, N_R, cost).
     """
@@ -458,10 +496,9 @@ def _choose_exact(lo, hi, flo, fhi, okl, okh, lists, off, n, box, axis_cost, axi
         sa, yzs, yz, xy, xz = _surface_terms(box, a)
         if not sa > 0:
             continue
-        S = lists[off + 2 * a * n: off + (2 * a + 1) * n]
-        E = lists[off + (2 * a + 1) * n: off + (2 * a + 2) * n]
+        EV = events[off + 2 * a * n: off + 2 * (a + 1) * n]
         c, p, f, t, is_end, nl, nr = _sweep_axis(lo[a], hi[a], flo[a], fhi[a], okl[a], okh[a],
-                                                 S, E, n, box[a], box[3 + a], sa, yzs, yz, c_leaf)
+                                                 EV, n, box[a], box[3 + a], sa, yzs, yz, c_leaf)
         if t < 0:
             continue
         axis_cost[a] = c
@@ -501,12 +538,15 @@ def _exact_side(lo, hi, fl, fh, t, p, f, ts, is_end):
 
 
 @njit(cache=True)
-def _exact_classify(lo_a, hi_a, flo_a, fhi_a, S0, n, p, f, ts, is_end, nl, nr, side):
+def _exact_classify(lo_a, hi_a, flo_a, fhi_a, EV, n, p, f, ts, is_end, nl, nr, side):
     """Side of every triangle of an exact node (side indexed by triangle id); (n_L, n_R)."""
     cl = 0
     cr = 0
-    for k in range(n):
-        t = S0[k]
+    for k in range(2 * n):
+        ev = EV[k]
+        if ev & 1:
+            continue
+        t = ev >> 1
         if nl == 0:
             s = _RIGHT
         elif nr == 0:
@@ -514,33 +554,68 @@ def _exact_classify(lo_a, hi_a, flo_a, fhi_a, S0, n, p, f, ts, is_end, nl, nr, s
         else:
             s = _exact_side(lo_a[t], hi_a[t], flo_a[t], fhi_a[t], t, p, f, ts, is_end)
         side[t] = s
-        if s & _LEFT:
-            cl += 1
-        if s & _RIGHT:
-            cr += 1
+        cl += s & _LEFT
+        cr += s >> 1
     return cl, cr
 
 
 @njit(cache=True)
-def _sort_lists(klo, khi, flo, fhi, ids, n, out, off):
-    """The six sorted lists of an exact subtree root: per axis (lo, flag_lo, id), (hi, ...)."""
-    keys = np.empty(n, np.uint64)
+def _radix_events(kpos_s, flag_s, kpos_e, flag_e, ids, n, out, base, a, b, hist):
+    """out[base:base+2n] = the 2n events of one axis in the vendor's merge order, as
+    2 * triangle + (1 for an end event).
+
+    The vendor merges the (lo, flag_lo) list of start events with the (hi, flag_hi) list of
+    end events: smaller position first; at equal positions the end event first if
+    flag_start > flag_end, else the end event first if the start event's triangle has the
+    larger index, else the start event. With start groups planar = 1 / start = 2 and end
+    groups end = 0 / planar = 1 this is exactly the order of the key
+    (position, group, triangle, start before end): non-planar ends, then the planar
+    triangles' start/end pairs by index, then non-planar starts. A total order, so a child's
+    event list is its parent's filtered in order (no re-sort) and the sweep is one pass.
+    Stable LSD radix over the 34-bit (position key << 2 | group), the events laid out by
+    (triangle, start/end) beforehand (ids ascending); constant digits are skipped.
+    """
+    for k in range(n):
+        t = ids[k]
+        tt = np.uint64(2 * t)
+        a[2 * k] = (((np.uint64(kpos_s[t]) << np.uint64(2)) | np.uint64(flag_s[t])) << np.uint64(30)) | tt
+        a[2 * k + 1] = (((np.uint64(kpos_e[t]) << np.uint64(2)) | np.uint64(flag_e[t])) << np.uint64(30)) | (tt + np.uint64(1))
+    m = 2 * n
+    hist[:, :] = 0
+    for k in range(m):
+        x = a[k] >> np.uint64(30)
+        for d in range(5):
+            hist[d, (x >> np.uint64(8 * d)) & np.uint64(255)] += 1
+    src = a
+    dst = b
+    for d in range(5):
+        sh = np.uint64(30 + 8 * d)
+        if m == 0 or hist[d, (src[0] >> sh) & np.uint64(255)] == m:
+            continue
+        s = 0
+        for j in range(256):
+            c = hist[d, j]
+            hist[d, j] = s
+            s += c
+        for k in range(m):
+            x = src[k]
+            j = (x >> sh) & np.uint64(255)
+            dst[hist[d, j]] = x
+            hist[d, j] += 1
+        src, dst = dst, src
     mask = np.uint64((1 << 30) - 1)
-    for a in range(3):
-        for k in range(n):
-            t = ids[k]
-            keys[k] = (np.uint64(klo[a, t]) << np.uint64(32)) | (np.uint64(flo[a, t]) << np.uint64(30)) | np.uint64(t)
-        keys.sort()
-        base = off + 2 * a * n
-        for k in range(n):
-            out[base + k] = np.int32(keys[k] & mask)
-        for k in range(n):
-            t = ids[k]
-            keys[k] = (np.uint64(khi[a, t]) << np.uint64(32)) | (np.uint64(fhi[a, t]) << np.uint64(30)) | np.uint64(t)
-        keys.sort()
-        base = off + (2 * a + 1) * n
-        for k in range(n):
-            out[base + k] = np.int32(keys[k] & mask)
+    for k in range(m):
+        out[base + k] = np.int32(src[k] & mask)
+
+
+@njit(cache=True)
+def _sort_events(klo, khi, flo, fhi, ids, n, out, off):
+    """The three event lists of an exact subtree root (sorted once), at out[off:off+6n]."""
+    a = np.empty(max(2 * n, 1), np.uint64)
+    b = np.empty(max(2 * n, 1), np.uint64)
+    hist = np.zeros((5, 256), np.int64)
+    for ax in range(3):
+        _radix_events(klo[ax], flo[ax], khi[ax], fhi[ax], ids, n, out, off + 2 * ax * n, a, b, hist)
 
 
 @njit(cache=True)
@@ -571,43 +646,124 @@ def _half_area64(box):
     return x * y + x * z + y * z
 
 
-@njit(cache=True)
-def _build(lo, hi, flo, fhi, okl, okh, klo, khi, root):
-    """The driver (2.3) with an explicit work stack; output in pre-order (2.8).
+@njit(cache=True, parallel=True)
+def _bounds_kernel(v):
+    """2.1 for all triangles in one parallel pass, in the (3, N) layout of the builder.
 
-    Returns node arrays (axis, split, index, count, box), the local list, and statistics
-    (leaves, empty leaves, max leaf size, max depth, SAH sum, guard leaves).
-    Inner nodes: index = local index of the right child; leaves: index = local list start.
+    Returns quantised lo, hi (float32), event flags flo, fhi, f24-exactness okl, okh,
+    float-order keys klo, khi, and the unquantised scene box smin, smax.
+    """
+    n = v.shape[0]
+    lo = np.empty((3, n), np.float32)
+    hi = np.empty((3, n), np.float32)
+    flo = np.empty((3, n), np.uint8)
+    fhi = np.empty((3, n), np.uint8)
+    okl = np.empty((3, n), np.bool_)
+    okh = np.empty((3, n), np.bool_)
+    klo = np.empty((3, n), np.uint32)
+    khi = np.empty((3, n), np.uint32)
+    nch = _PAR_CHUNKS
+    cmin = np.full((nch, 3), np.inf, np.float32)
+    cmax = np.full((nch, 3), -np.inf, np.float32)
+    lob = lo.view(np.uint32)
+    hib = hi.view(np.uint32)
+    size = (n + nch - 1) // nch
+    for c in prange(nch):
+        for i in range(min(n, c * size), min(n, (c + 1) * size)):
+            for a in range(3):
+                x0 = v[i, 0, a]
+                x1 = v[i, 1, a]
+                x2 = v[i, 2, a]
+                l = x0
+                h = x0
+                if x1 < l:
+                    l = x1
+                if x2 < l:
+                    l = x2
+                if x1 > h:
+                    h = x1
+                if x2 > h:
+                    h = x2
+                if l < cmin[c, a]:
+                    cmin[c, a] = l
+                if h > cmax[c, a]:
+                    cmax[c, a] = h
+                lo[a, i] = l
+                hi[a, i] = h
+                bl = lob[a, i] & _QMASK
+                bh = hib[a, i] & _QMASK
+                if bl == np.uint32(0x80000000):
+                    bl = np.uint32(0)
+                if bh == np.uint32(0x80000000):
+                    bh = np.uint32(0)
+                lob[a, i] = bl
+                hib[a, i] = bh
+                if bl == bh:
+                    flo[a, i] = 1
+                    fhi[a, i] = 1
+                else:
+                    flo[a, i] = 2
+                    fhi[a, i] = 0
+                el = (bl >> np.uint32(23)) & np.uint32(0xFF)
+                eh = (bh >> np.uint32(23)) & np.uint32(0xFF)
+                okl[a, i] = bl == 0 or (el >= 65 and el <= 191)
+                okh[a, i] = bh == 0 or (eh >= 65 and eh <= 191)
+                klo[a, i] = ~bl if (bl & np.uint32(0x80000000)) else (bl | np.uint32(0x80000000))
+                khi[a, i] = ~bh if (bh & np.uint32(0x80000000)) else (bh | np.uint32(0x80000000))
+    smin = np.zeros(3, np.float32)
+    smax = np.zeros(3, np.float32)
+    if n > 0:
+        for a in range(3):
+            smin[a] = cmin[0, a]
+            smax[a] = cmax[0, a]
+            for c in range(1, nch):
+                if cmin[c, a] < smin[a]:
+                    smin[a] = cmin[c, a]
+                if cmax[c, a] > smax[a]:
+                    smax[a] = cmax[c, a]
+    return lo, hi, flo, fhi, okl, okh, klo, khi, smin, smax
+
+
+@njit(cache=True)
+def _build_upper(lo, hi, root):
+    """The binned part of the driver (2.3, 2.6), depth-first with an explicit work stack.
+
+    Emits nodes in pre-order: inner (axis 0-2, split, index = right child), leaf (axis 3,
+    count, index = start in the upper list) and, for every non-root child with
+    8 < N <= 512, a placeholder (axis _JOB, index = job number) for its exact subtree;
+    the job's triangle ids (ascending) and box are recorded.
+    Triangle-id segments live on a LIFO buffer: a node's children are written above its
+    own segment, right child first, so the left child (popped next) is on top.
     """
     n_tri = lo.shape[1]
-    cap = max(16, n_tri // 2 + 16)
-    o_axis = np.empty(cap, np.uint8)
-    o_split = np.zeros(cap, np.float32)
-    o_index = np.zeros(cap, np.int64)
-    o_count = np.zeros(cap, np.int64)
-    o_box = np.empty((cap, 6), np.float32)
-    lists = np.empty(max(16, 2 * n_tri), np.int32)
+    cap = 64
+    u_axis = np.empty(cap, np.uint8)
+    u_split = np.zeros(cap, np.float32)
+    u_index = np.zeros(cap, np.int64)
+    u_count = np.zeros(cap, np.int64)
+    u_depth = np.zeros(cap, np.int64)
+    u_box = np.empty((cap, 6), np.float32)
+    u_lists = np.empty(64, np.int32)
+    job_ids = np.empty(max(16, n_tri + n_tri // 4), np.int32)
+    job_off = np.empty(64, np.int64)
+    job_n = np.empty(64, np.int64)
+    job_box = np.empty((64, 6), np.float32)
     n_nodes = 0
     n_list = 0
+    n_jobs = 0
+    n_job_ids = 0
+    guard = 0
 
-    # work stack
-    s_kind = np.empty(64, np.int64)
     s_off = np.empty(64, np.int64)
     s_n = np.empty(64, np.int64)
     s_patch = np.empty(64, np.int64)
     s_depth = np.empty(64, np.int64)
     s_box = np.empty((64, 6), np.float32)
-    sp = 0
 
-    # triangle-id buffers: binned segments (LIFO), exact six-list blocks (LIFO)
-    bseg = np.empty(max(16, 2 * n_tri), np.int32)
+    bseg = np.empty(max(16, 4 * n_tri), np.int32)
     for k in range(n_tri):
         bseg[k] = k
-    eseg = np.empty(6 * MAX_TDN * 4, np.int32)
-    etmp = np.empty(12 * MAX_TDN, np.int32)
-    tmp_l = np.empty(max(1, n_tri), np.int32)
-    tmp_r = np.empty(max(1, n_tri), np.int32)
-    side = np.zeros(max(1, n_tri), np.uint8)
+    tmp_l = np.empty(n_tri + 1, np.int32)
     q = np.empty(N_PLANES, np.float32)
     counts = np.zeros((3, N_PLANES, 2), np.int64)
     axis_cost = np.empty(3, np.float32)
@@ -615,216 +771,348 @@ def _build(lo, hi, flo, fhi, okl, okh, klo, khi, root):
     box_l = np.empty(6, np.float32)
     box_r = np.empty(6, np.float32)
 
-    leaves = 0
-    empty_leaves = 0
-    max_leaf = 0
-    max_depth = 0
-    guard_leaves = 0
-    sah = 0.0
-
-    s_kind[0] = _BINNED
     s_off[0] = 0
     s_n[0] = n_tri
     s_patch[0] = -1
     s_depth[0] = 0
-    for k in range(6):
-        s_box[0, k] = root[k]
+    s_box[0] = root
     sp = 1
-
     while sp > 0:
         sp -= 1
-        kind = s_kind[sp]
         off = s_off[sp]
         n = s_n[sp]
         depth = s_depth[sp]
         box = s_box[sp].copy()
         cur = n_nodes
-        if cur >= o_axis.shape[0]:
-            o_axis = _grow(o_axis, cur + 1)
-            o_split = _grow(o_split, cur + 1)
-            o_index = _grow(o_index, cur + 1)
-            o_count = _grow(o_count, cur + 1)
-            o_box = _grow2(o_box, cur + 1)
+        if cur >= u_axis.shape[0]:
+            u_axis = _grow(u_axis, cur + 1)
+            u_split = _grow(u_split, cur + 1)
+            u_index = _grow(u_index, cur + 1)
+            u_count = _grow(u_count, cur + 1)
+            u_depth = _grow(u_depth, cur + 1)
+            u_box = _grow2(u_box, cur + 1)
         if s_patch[sp] >= 0:
-            o_index[s_patch[sp]] = cur
-        o_box[cur] = box
+            u_index[s_patch[sp]] = cur
+        u_box[cur] = box
+        u_depth[cur] = depth
+        u_count[cur] = n
         n_nodes += 1
-        if depth > max_depth:
-            max_depth = depth
-        sa_node = _half_area64(box)
-
-        split_axis = -1
-        make_leaf = False
-        leaf_from_exact = False
+        if depth > 0 and n > MAX_LEAF and n <= MAX_TDN:
+            # the exact sweep takes over this subtree (a job, built later)
+            if n_jobs >= job_n.shape[0]:
+                job_off = _grow(job_off, n_jobs + 1)
+                job_n = _grow(job_n, n_jobs + 1)
+                job_box = _grow2(job_box, n_jobs + 1)
+            job_ids = _grow(job_ids, n_job_ids + n)
+            job_ids[n_job_ids:n_job_ids + n] = bseg[off:off + n]
+            job_off[n_jobs] = n_job_ids
+            job_n[n_jobs] = n
+            job_box[n_jobs] = box
+            u_axis[cur] = _JOB
+            u_index[cur] = n_jobs
+            n_jobs += 1
+            n_job_ids += n
+            continue
+        a = -1
+        qv = np.float32(0.0)
+        if n > MAX_LEAF:
+            a, qv, c = _choose_binned(lo, hi, bseg[off:off + n], n, box, q, counts, axis_cost, axis_pos)
         nl = 0
         nr = 0
+        top = off + n
+        if a >= 0:
+            # Classify against the stored plane value qv = f24(p): the node stores qv, so
+            # every triangle is in every leaf whose stored-split box it overlaps.
+            bseg = _grow(bseg, top + 2 * n + 1)
+            lo_a = lo[a]
+            hi_a = hi[a]
+            for k in range(off, top):        # branch-free: always write, advance if taken
+                t = bseg[k]
+                tl = lo_a[t]
+                th = hi_a[t]
+                tmp_l[nl] = t
+                nl += (tl < qv) | (th <= qv)
+                bseg[top + nr] = t
+                nr += th > qv
+            for k in range(6):
+                box_l[k] = box[k]
+                box_r[k] = box[k]
+            box_l[3 + a] = qv
+            box_r[a] = qv
+            if (nl == n and box_l[3 + a] == box[3 + a]) or (nr == n and box_r[a] == box[a]):
+                a = -1                       # no-progress guard (never reached, see docs)
+                guard += 1
+        if a < 0:
+            u_lists = _grow(u_lists, n_list + n)
+            u_lists[n_list:n_list + n] = bseg[off:off + n]
+            u_axis[cur] = AXIS_LEAF
+            u_index[cur] = n_list
+            n_list += n
+            continue
+        bseg[top + nr:top + nr + nl] = tmp_l[:nl]
+        u_axis[cur] = a
+        u_split[cur] = qv
+        if sp + 2 > s_off.shape[0]:
+            s_off = _grow(s_off, sp + 2)
+            s_n = _grow(s_n, sp + 2)
+            s_patch = _grow(s_patch, sp + 2)
+            s_depth = _grow(s_depth, sp + 2)
+            s_box = _grow2(s_box, sp + 2)
+        s_off[sp] = top
+        s_n[sp] = nr
+        s_patch[sp] = cur
+        s_depth[sp] = depth + 1
+        s_box[sp] = box_r
+        s_off[sp + 1] = top + nr
+        s_n[sp + 1] = nl
+        s_patch[sp + 1] = -1
+        s_depth[sp + 1] = depth + 1
+        s_box[sp + 1] = box_l
+        sp += 2
+    return (u_axis[:n_nodes].copy(), u_split[:n_nodes].copy(), u_index[:n_nodes].copy(),
+            u_count[:n_nodes].copy(), u_depth[:n_nodes].copy(), u_box[:n_nodes].copy(),
+            u_lists[:n_list].copy(), job_ids[:n_job_ids].copy(), job_off[:n_jobs].copy(),
+            job_n[:n_jobs].copy(), job_box[:n_jobs].copy(), guard)
 
-        if kind == _BINNED:
-            ids = bseg[off:off + n]
-            if n <= MAX_LEAF:
-                make_leaf = True
-            elif depth > 0 and n <= MAX_TDN:
-                # switch to the exact sweep for the whole subtree: sort once
-                eseg = _grow(eseg, 6 * n)
-                _sort_lists(klo, khi, flo, fhi, ids, n, eseg, 0)
-                kind = _EXACT
-                off = 0
-            else:
-                a, qv, c = _choose_binned(lo, hi, ids, n, box, q, counts, axis_cost, axis_pos)
-                if a < 0:
-                    make_leaf = True
-                else:
-                    # Classify against the stored plane value qv = f24(p): the node
-                    # stores qv, so this keeps every triangle in every leaf whose
-                    # stored-split box it overlaps (2.6 rules at qv).
-                    lo_a = lo[a]
-                    hi_a = hi[a]
-                    for k in range(n):
-                        t = ids[k]
-                        tl = lo_a[t]
-                        th = hi_a[t]
-                        if tl < qv or th <= qv:
-                            tmp_l[nl] = t
-                            nl += 1
-                        if th > qv:
-                            tmp_r[nr] = t
-                            nr += 1
-                    for k in range(6):
-                        box_l[k] = box[k]
-                        box_r[k] = box[k]
-                    box_l[3 + a] = qv
-                    box_r[a] = qv
-                    if (nl == n and box_l[3 + a] == box[3 + a]) or (nr == n and box_r[a] == box[a]):
-                        make_leaf = True
-                        guard_leaves += 1
-                    else:
-                        split_axis = a
-                        o_split[cur] = qv
-                        bseg = _grow(bseg, off + nl + nr)
-                        for k in range(nr):
-                            bseg[off + k] = tmp_r[k]
-                        for k in range(nl):
-                            bseg[off + nr + k] = tmp_l[k]
-            if make_leaf:
-                if n_list + n > lists.shape[0]:
-                    lists = _grow(lists, n_list + n)
-                for k in range(n):
-                    lists[n_list + k] = bseg[off + k]
-            elif split_axis >= 0:
-                # children segments: right at off, left above it (popped first)
-                if sp + 2 > s_kind.shape[0]:
-                    s_kind = _grow(s_kind, sp + 2)
-                    s_off = _grow(s_off, sp + 2)
-                    s_n = _grow(s_n, sp + 2)
-                    s_patch = _grow(s_patch, sp + 2)
-                    s_depth = _grow(s_depth, sp + 2)
-                    s_box = _grow2(s_box, sp + 2)
-                s_kind[sp] = _BINNED
-                s_off[sp] = off
-                s_n[sp] = nr
-                s_patch[sp] = cur
-                s_depth[sp] = depth + 1
-                s_box[sp] = box_r
-                s_kind[sp + 1] = _BINNED
-                s_off[sp + 1] = off + nr
-                s_n[sp + 1] = nl
-                s_patch[sp + 1] = -1
-                s_depth[sp + 1] = depth + 1
-                s_box[sp + 1] = box_l
-                sp += 2
 
-        if kind == _EXACT and not make_leaf:
-            if n <= MAX_LEAF:
-                make_leaf = True
-                leaf_from_exact = True
-            else:
+@njit(cache=True, nogil=True)
+def _exact_jobs(lo, hi, flo, fhi, okl, okh, klo, khi, job_ids, job_off, job_n, job_box, j0, j1):
+    """Exact-sweep subtrees (2.7) of jobs j0..j1-1, each in pre-order from local index 0.
+
+    Per job: events sorted once; each node's six sorted lists are a block of 6n ids on a
+    LIFO buffer, children written above the parent (right block, then left block), filtered
+    in order from the parent's lists. Node index fields are job-local (right child = local
+    node index, leaf = local list index). Returns the nodes of all jobs concatenated, the
+    lists, per-job node and list counts, and the number of guard leaves.
+    """
+    n_tri = lo.shape[1]
+    cap = 64
+    o_axis = np.empty(cap, np.uint8)
+    o_split = np.zeros(cap, np.float32)
+    o_index = np.zeros(cap, np.int64)
+    o_count = np.zeros(cap, np.int64)
+    o_depth = np.zeros(cap, np.int64)
+    o_box = np.empty((cap, 6), np.float32)
+    lists = np.empty(64, np.int32)
+    jn_nodes = np.zeros(j1 - j0, np.int64)
+    jn_lists = np.zeros(j1 - j0, np.int64)
+    n_nodes = 0
+    n_list = 0
+    guard = 0
+
+    s_off = np.empty(64, np.int64)
+    s_n = np.empty(64, np.int64)
+    s_patch = np.empty(64, np.int64)
+    s_depth = np.empty(64, np.int64)
+    s_box = np.empty((64, 6), np.float32)
+    eseg = np.empty(6 * MAX_TDN * 16, np.int32)
+    side = np.zeros(max(1, n_tri), np.uint8)
+    axis_cost = np.empty(3, np.float32)
+    axis_pos = np.empty(3, np.float32)
+    box_l = np.empty(6, np.float32)
+    box_r = np.empty(6, np.float32)
+
+    for j in range(j0, j1):
+        node_base = n_nodes
+        list_base = n_list
+        n0 = job_n[j]
+        ids0 = job_ids[job_off[j]:job_off[j] + n0]
+        eseg = _grow(eseg, 6 * n0)
+        _sort_events(klo, khi, flo, fhi, ids0, n0, eseg, 0)
+        s_off[0] = 0
+        s_n[0] = n0
+        s_patch[0] = -1
+        s_depth[0] = 0
+        s_box[0] = job_box[j]
+        sp = 1
+        while sp > 0:
+            sp -= 1
+            off = s_off[sp]
+            n = s_n[sp]
+            depth = s_depth[sp]
+            box = s_box[sp].copy()
+            cur = n_nodes
+            if cur >= o_axis.shape[0]:
+                o_axis = _grow(o_axis, cur + 1)
+                o_split = _grow(o_split, cur + 1)
+                o_index = _grow(o_index, cur + 1)
+                o_count = _grow(o_count, cur + 1)
+                o_depth = _grow(o_depth, cur + 1)
+                o_box = _grow2(o_box, cur + 1)
+            if s_patch[sp] >= 0:
+                o_index[s_patch[sp]] = cur - node_base
+            o_box[cur] = box
+            o_depth[cur] = depth
+            o_count[cur] = n
+            n_nodes += 1
+            a = -1
+            if n > MAX_LEAF:
                 a, p, f, ts, is_end, snl, snr, c = _choose_exact(lo, hi, flo, fhi, okl, okh, eseg,
                                                                  off, n, box, axis_cost, axis_pos)
-                if a < 0:
-                    make_leaf = True
-                    leaf_from_exact = True
-                else:
-                    S0a = eseg[off + 2 * a * n: off + (2 * a + 1) * n]
-                    nl, nr = _exact_classify(lo[a], hi[a], flo[a], fhi[a], S0a, n, p, f, ts,
-                                             is_end, snl, snr, side)
-                    for k in range(6):
-                        box_l[k] = box[k]
-                        box_r[k] = box[k]
-                    box_l[3 + a] = p
-                    box_r[a] = p
-                    if (nl == n and box_l[3 + a] == box[3 + a]) or (nr == n and box_r[a] == box[a]):
-                        make_leaf = True
-                        leaf_from_exact = True
-                        guard_leaves += 1
-                    else:
-                        split_axis = a
-                        o_split[cur] = p
-                        # filter the six lists in order: right block, then left block
-                        w = 0
-                        for j in range(6):
-                            base = off + j * n
-                            for k in range(n):
-                                t = eseg[base + k]
-                                if side[t] & _RIGHT:
-                                    etmp[w] = t
-                                    w += 1
-                        for j in range(6):
-                            base = off + j * n
-                            for k in range(n):
-                                t = eseg[base + k]
-                                if side[t] & _LEFT:
-                                    etmp[w] = t
-                                    w += 1
-                        eseg = _grow(eseg, off + w)
-                        for k in range(w):
-                            eseg[off + k] = etmp[k]
-                        if sp + 2 > s_kind.shape[0]:
-                            s_kind = _grow(s_kind, sp + 2)
-                            s_off = _grow(s_off, sp + 2)
-                            s_n = _grow(s_n, sp + 2)
-                            s_patch = _grow(s_patch, sp + 2)
-                            s_depth = _grow(s_depth, sp + 2)
-                            s_box = _grow2(s_box, sp + 2)
-                        s_kind[sp] = _EXACT
-                        s_off[sp] = off
-                        s_n[sp] = nr
-                        s_patch[sp] = cur
-                        s_depth[sp] = depth + 1
-                        s_box[sp] = box_r
-                        s_kind[sp + 1] = _EXACT
-                        s_off[sp + 1] = off + 6 * nr
-                        s_n[sp + 1] = nl
-                        s_patch[sp + 1] = -1
-                        s_depth[sp + 1] = depth + 1
-                        s_box[sp + 1] = box_l
-                        sp += 2
-            if make_leaf and leaf_from_exact:
-                if n_list + n > lists.shape[0]:
-                    lists = _grow(lists, n_list + n)
-                for k in range(n):                  # lo-sorted order of axis x
-                    lists[n_list + k] = eseg[off + k]
+            if a >= 0:
+                EVa = eseg[off + 2 * a * n: off + 2 * (a + 1) * n]
+                nl, nr = _exact_classify(lo[a], hi[a], flo[a], fhi[a], EVa, n, p, f, ts,
+                                         is_end, snl, snr, side)
+                for k in range(6):
+                    box_l[k] = box[k]
+                    box_r[k] = box[k]
+                box_l[3 + a] = p
+                box_r[a] = p
+                if (nl == n and box_l[3 + a] == box[3 + a]) or (nr == n and box_r[a] == box[a]):
+                    a = -1                   # no-progress guard (never reached, see docs)
+                    guard += 1
+            if a < 0:
+                lists = _grow(lists, n_list + n)
+                w = n_list
+                for k in range(off, off + 2 * n):        # lo-sorted order of axis x
+                    ev = eseg[k]
+                    if not ev & 1:
+                        lists[w] = ev >> 1
+                        w += 1
+                o_axis[cur] = AXIS_LEAF
+                o_index[cur] = n_list - list_base
+                n_list += n
+                continue
+            o_axis[cur] = a
+            o_split[cur] = p
+            # children: right block at top, left block above it, each the parent's event
+            # lists filtered in order (branch-free: always write, advance if on that side)
+            # (a write past the end of a list lands on the start of the next list, which is
+            # written later, except for the last right list: its end is the left block's
+            # first slot, saved and restored; a child that takes all triangles is a copy)
+            top = off + 6 * n
+            lb = top + 6 * nr
+            eseg = _grow(eseg, lb + 6 * nl + 1)
+            if nl == 0 or nr == 0:
+                eseg[top:top + 6 * n] = eseg[off:off + 6 * n]
+            else:
+                keep = eseg[lb]
+                for ax in range(3):
+                    if ax == 2:
+                        keep = eseg[lb]
+                    src = off + 2 * ax * n
+                    wr = top + 2 * ax * nr
+                    wl = lb + 2 * ax * nl
+                    for k in range(src, src + 2 * n):
+                        ev = eseg[k]
+                        s = side[ev >> 1]
+                        eseg[wr] = ev
+                        wr += s >> 1
+                        eseg[wl] = ev
+                        wl += s & 1
+                eseg[lb] = keep
+            if sp + 2 > s_off.shape[0]:
+                s_off = _grow(s_off, sp + 2)
+                s_n = _grow(s_n, sp + 2)
+                s_patch = _grow(s_patch, sp + 2)
+                s_depth = _grow(s_depth, sp + 2)
+                s_box = _grow2(s_box, sp + 2)
+            s_off[sp] = top
+            s_n[sp] = nr
+            s_patch[sp] = cur
+            s_depth[sp] = depth + 1
+            s_box[sp] = box_r
+            s_off[sp + 1] = lb
+            s_n[sp + 1] = nl
+            s_patch[sp + 1] = -1
+            s_depth[sp + 1] = depth + 1
+            s_box[sp + 1] = box_l
+            sp += 2
+        jn_nodes[j - j0] = n_nodes - node_base
+        jn_lists[j - j0] = n_list - list_base
+    return (o_axis[:n_nodes].copy(), o_split[:n_nodes].copy(), o_index[:n_nodes].copy(),
+            o_count[:n_nodes].copy(), o_depth[:n_nodes].copy(), o_box[:n_nodes].copy(),
+            lists[:n_list].copy(), jn_nodes, jn_lists, guard)
 
-        if make_leaf:
-            o_axis[cur] = AXIS_LEAF
-            o_count[cur] = n
-            o_index[cur] = n_list
-            n_list += n
+
+@njit(cache=True)
+def _assemble(u_axis, u_split, u_index, u_count, u_depth, u_box, u_lists,
+              e_axis, e_split, e_index, e_count, e_depth, e_box, e_lists, jn_nodes, jn_lists, root):
+    """Stitch the upper tree and the job subtrees into one pre-order tree (2.8).
+
+    Returns axis, split, index (inner: right child, leaf: list start; local to the tree),
+    count, box, list, and statistics (leaves, empty leaves, max leaf, max depth; SAH).
+    """
+    n_up = u_axis.shape[0]
+    n_jobs = jn_nodes.shape[0]
+    j_node_off = np.zeros(n_jobs + 1, np.int64)
+    j_list_off = np.zeros(n_jobs + 1, np.int64)
+    for j in range(n_jobs):
+        j_node_off[j + 1] = j_node_off[j] + jn_nodes[j]
+        j_list_off[j + 1] = j_list_off[j] + jn_lists[j]
+    # final index of every upper node
+    newidx = np.empty(n_up, np.int64)
+    m = 0
+    for u in range(n_up):
+        newidx[u] = m
+        m += jn_nodes[u_index[u]] if u_axis[u] == _JOB else 1
+    n_list_total = u_lists.shape[0] + j_list_off[n_jobs]
+    axis = np.empty(m, np.uint8)
+    split = np.zeros(m, np.float32)
+    index = np.zeros(m, np.int64)
+    count = np.zeros(m, np.int64)
+    box = np.empty((m, 6), np.float32)
+    lists = np.empty(n_list_total, np.int32)
+    leaves = 0
+    empty = 0
+    max_leaf = 0
+    max_depth = 0
+    sah = 0.0
+    lpos = 0
+    for u in range(n_up):
+        i = newidx[u]
+        if u_axis[u] == _JOB:
+            j = u_index[u]
+            e0 = j_node_off[j]
+            l0 = j_list_off[j]
+            for k in range(jn_nodes[j]):
+                e = e0 + k
+                d = i + k
+                axis[d] = e_axis[e]
+                split[d] = e_split[e]
+                count[d] = e_count[e]
+                box[d] = e_box[e]
+                dep = u_depth[u] + e_depth[e]
+                if dep > max_depth:
+                    max_depth = dep
+                if e_axis[e] == AXIS_LEAF:
+                    index[d] = lpos + e_index[e]
+                else:
+                    index[d] = i + e_index[e]
+            nl = jn_lists[j]
+            lists[lpos:lpos + nl] = e_lists[l0:l0 + nl]
+            lpos += nl
+        else:
+            axis[i] = u_axis[u]
+            split[i] = u_split[u]
+            count[i] = u_count[u]
+            box[i] = u_box[u]
+            if u_depth[u] > max_depth:
+                max_depth = u_depth[u]
+            if u_axis[u] == AXIS_LEAF:
+                n = u_count[u]
+                index[i] = lpos
+                lists[lpos:lpos + n] = u_lists[u_index[u]:u_index[u] + n]
+                lpos += n
+            else:
+                index[i] = newidx[u_index[u]]
+    for i in range(m):                       # statistics in pre-order (as kdtree_sah sums)
+        sa = _half_area64(box[i])
+        if axis[i] == AXIS_LEAF:
+            n = count[i]
             leaves += 1
             if n == 0:
-                empty_leaves += 1
+                empty += 1
             if n > max_leaf:
                 max_leaf = n
-            sah += (np.float64(C_NODE) + np.float64(C_PRIM) * n) * sa_node
+            sah += (np.float64(C_NODE) + np.float64(C_PRIM) * n) * sa
         else:
-            o_axis[cur] = split_axis
-            sah += np.float64(C_NODE) * sa_node
-
+            sah += np.float64(C_NODE) * sa
     sa_root = _half_area64(root)
     if sa_root > 0:
         sah = sah / sa_root
-    stats = np.array([leaves, empty_leaves, max_leaf, max_depth, guard_leaves], np.int64)
-    return (o_axis[:n_nodes].copy(), o_split[:n_nodes].copy(), o_index[:n_nodes].copy(),
-            o_count[:n_nodes].copy(), o_box[:n_nodes].copy(), lists[:n_list].copy(), stats, sah)
+    stats = np.array([leaves, empty, max_leaf, max_depth], np.int64)
+    return axis, split, index, count, box, lists, stats, sah
 
 
 # --------------------------------------------------------------------------- public API
@@ -866,6 +1154,28 @@ class KdTree:
     prim_start: int = 0
 
 
+_EXECUTOR: ThreadPoolExecutor | None = None
+
+
+def _run_jobs(args: tuple) -> list[tuple]:
+    """Build the exact subtrees, split into contiguous job ranges of about equal triangle
+    counts, one range per thread (the numba worker releases the GIL)."""
+    job_n = args[10]
+    n_jobs = len(job_n)
+    workers = max(1, min(THREADS, n_jobs))
+    if workers == 1:
+        return [_exact_jobs(*args, 0, n_jobs)]
+    cum = np.cumsum(job_n)
+    cuts = [0] + [int(np.searchsorted(cum, cum[-1] * w / workers)) for w in range(1, workers)] + [n_jobs]
+    ranges = [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+    global _EXECUTOR
+    if _EXECUTOR is None or _EXECUTOR._max_workers < len(ranges):
+        _EXECUTOR = ThreadPoolExecutor(max_workers=max(len(ranges), THREADS),
+                                       thread_name_prefix="kdtree")
+    futures = [_EXECUTOR.submit(_exact_jobs, *args, a, b) for a, b in ranges]
+    return [f.result() for f in futures]
+
+
 def build_kdtree(vertices: np.ndarray, node_start: int = 0, list_start: int = 0,
                  prim_start: int = 0) -> KdTree:
     """Build the vendor's SAH kd-tree over world-space triangles (N, 3, 3) float32.
@@ -877,18 +1187,22 @@ def build_kdtree(vertices: np.ndarray, node_start: int = 0, list_start: int = 0,
     for name, v in (("node_start", node_start), ("list_start", list_start), ("prim_start", prim_start)):
         if int(v) != v or v < 0:
             raise ValueError(f"{name} must be a non-negative integer, got {v!r}")
-    lo_q, hi_q, smin, smax = triangle_bounds(vertices)
+    lo, hi, flo, fhi, okl, okh, klo, khi, smin, smax = _bounds_kernel(_check_vertices(vertices))
     bmin, bmax = root_box(smin, smax)
-    prep = _prepare(lo_q, hi_q)
     root = np.concatenate([bmin, bmax]).astype(np.float32)
-    axis, split, index, count, boxes, lst, st, sah = _build(
-        prep.lo, prep.hi, prep.flo, prep.fhi, prep.okl, prep.okh, prep.klo, prep.khi, root)
+    (u_axis, u_split, u_index, u_count, u_depth, u_box, u_lists,
+     job_ids, job_off, job_n, job_box, guard) = _build_upper(lo, hi, root)
+    parts = _run_jobs((lo, hi, flo, fhi, okl, okh, klo, khi, job_ids, job_off, job_n, job_box))
+    cat = [np.concatenate([pt[k] for pt in parts]) for k in range(9)]
+    guard += sum(int(pt[9]) for pt in parts)
+    axis, split, index, count, boxes, lst, st, sah = _assemble(
+        u_axis, u_split, u_index, u_count, u_depth, u_box, u_lists, *cat, root)
     leaf = axis == AXIS_LEAF
     number = np.where(leaf, count.astype(np.uint32), f24_encode_array(split)).astype(np.uint32)
     idx = np.where(leaf, index + int(list_start), index + int(node_start)).astype(np.uint32)
     nodes = KD_NODE.pack(len(axis), number=number, index=idx, axis=axis.astype(np.uint32))
     lists = (lst.astype(np.int64) + int(prim_start)).astype(np.uint32)
-    leaves, empty, max_leaf, max_depth, guard = (int(x) for x in st)
+    leaves, empty, max_leaf, max_depth = (int(x) for x in st)
     nonempty = leaves - empty
     stats = KdTreeStats(nodes=len(axis), leaves=leaves, empty_leaves=empty,
                         mean_leaf_size=(len(lst) / nonempty) if nonempty else 0.0,
@@ -1048,7 +1362,7 @@ def choose_split_exact(lo_q: np.ndarray, hi_q: np.ndarray, box_min: np.ndarray,
     prep, box, n = _node_inputs(lo_q, hi_q, box_min, box_max)
     ids = np.arange(n, dtype=np.int32)
     lists = np.empty(6 * max(n, 1), np.int32)
-    _sort_lists(prep.klo, prep.khi, prep.flo, prep.fhi, ids, n, lists, 0)
+    _sort_events(prep.klo, prep.khi, prep.flo, prep.fhi, ids, n, lists, 0)
     ac = np.empty(3, np.float32)
     ap = np.empty(3, np.float32)
     a, p, f, t, is_end, snl, snr, c = _choose_exact(prep.lo, prep.hi, prep.flo, prep.fhi, prep.okl,
@@ -1057,8 +1371,8 @@ def choose_split_exact(lo_q: np.ndarray, hi_q: np.ndarray, box_min: np.ndarray,
     if a < 0:
         return SplitChoice(-1, float("nan"), float(c), lc, n, 0, ac, ap, None)
     side = np.zeros(max(n, 1), np.uint8)
-    S0 = lists[2 * a * n:(2 * a + 1) * n]
-    cl, cr = _exact_classify(prep.lo[a], prep.hi[a], prep.flo[a], prep.fhi[a], S0, n, p, f, t,
+    EV = lists[2 * a * n:2 * (a + 1) * n]
+    cl, cr = _exact_classify(prep.lo[a], prep.hi[a], prep.flo[a], prep.fhi[a], EV, n, p, f, t,
                              is_end, snl, snr, side)
     return SplitChoice(int(a), float(p), float(c), lc, int(cl), int(cr), ac, ap, side[:n].copy(),
                        flag=int(f), triangle=int(t), is_end=bool(is_end), sweep_left=int(snl),

@@ -244,17 +244,33 @@ def brute_binned(lo, hi, bmin, bmax, counts=None):
 
 
 def exact_events(lo, hi, a):
-    """All 2n events of axis a in sweep order, from one total-order sort key.
+    """All 2n events of axis a in the vendor's merge order (2.7), merged literally.
 
-    Key: (position, group, triangle, start-before-end) with group 0 = non-planar end,
-    1 = planar (start and end interleaved by triangle), 2 = non-planar start.
+    Start list sorted by (lo, flag_lo), end list by (hi, flag_hi), stable in triangle order;
+    next event: the smaller position; at equal positions the end event first if
+    flag_start > flag_end, else the end event first if the start event's triangle has the
+    larger index, else the start event; past the last start only end events remain.
     """
-    ev = []
-    for t in range(len(lo)):
-        planar = lo[t, a] == hi[t, a]
-        ev.append((float(lo[t, a]), 1 if planar else 2, t, 0, "start"))
-        ev.append((float(hi[t, a]), 1 if planar else 0, t, 1, "end"))
-    return sorted(ev)
+    n = len(lo)
+    flo = [1 if lo[t, a] == hi[t, a] else 2 for t in range(n)]
+    fhi = [1 if lo[t, a] == hi[t, a] else 0 for t in range(n)]
+    S = sorted(range(n), key=lambda t: (lo[t, a], flo[t], t))
+    E = sorted(range(n), key=lambda t: (hi[t, a], fhi[t], t))
+    ev, i, j = [], 0, 0
+    while j < n:
+        if i >= n:
+            end = True
+        else:
+            ts, te = S[i], E[j]
+            ps, pe = lo[ts, a], hi[te, a]
+            end = pe < ps or (pe == ps and (flo[ts] > fhi[te] or ts > te))
+        if end:
+            ev.append((float(hi[E[j], a]), "end"))
+            j += 1
+        else:
+            ev.append((float(lo[S[i], a]), "start"))
+            i += 1
+    return ev
 
 
 def brute_exact(lo, hi, bmin, bmax):
@@ -266,13 +282,13 @@ def brute_exact(lo, hi, bmin, bmax):
             return None
         ev = exact_events(lo, hi, a)
         best, best_p = c_leaf, None
-        for k, (p, _, _, _, kind) in enumerate(ev):
+        for k, (p, kind) in enumerate(ev):
             p = F32(p)
             if p >= bmax[a]:
                 break
             if p > bmin[a]:
-                nl = sum(1 for e in ev[:k] if e[4] == "start")
-                nr = n - sum(1 for e in ev[:k + 1] if e[4] == "end")
+                nl = sum(1 for e in ev[:k] if e[1] == "start")
+                nr = n - sum(1 for e in ev[:k + 1] if e[1] == "end")
                 c = f32_cost(sa, yzs, yz, F32(p - bmin[a]), nl, nr)
                 if c <= best:
                     best, best_p = c, p
@@ -673,3 +689,35 @@ def test_build_is_deterministic():
     a, b = build_kdtree(v), build_kdtree(v)
     np.testing.assert_array_equal(a.nodes, b.nodes)
     np.testing.assert_array_equal(a.lists, b.lists)
+
+
+def test_result_does_not_depend_on_the_thread_count(monkeypatch):
+    v = clustered_scene(6000, seed=51)
+    monkeypatch.setattr(kd, "THREADS", 1)
+    one = build_kdtree(v)
+    monkeypatch.setattr(kd, "THREADS", 3)
+    three = build_kdtree(v)
+    np.testing.assert_array_equal(one.nodes, three.nodes)
+    np.testing.assert_array_equal(one.lists, three.lists)
+    assert one.stats == three.stats
+
+
+def test_parallel_binned_counts_match_the_literal_rules():
+    # Large nodes count in parallel chunks; the counts must be those of the 2.6 rules.
+    n = kd._PAR_MIN + 1234
+    rng = np.random.default_rng(61)
+    lo = kd._quantise_bits(rng.integers(0, 17, (n, 3)).astype(F32))
+    hi = kd._quantise_bits(lo + rng.integers(0, 3, (n, 3)).astype(F32))
+    bmin, bmax = np.zeros(3, F32), np.full(3, 16, F32)
+    ch = choose_split_binned(lo, hi, bmin, bmax)
+    for a in range(3):
+        if np.isnan(ch.axis_cost[a]) and not np.any(ch.counts[a]):
+            continue
+        q = np.arange(1, 16, dtype=F32)
+        l, h = lo[:, a][:, None], hi[:, a][:, None]
+        left = (h < q) | ((h == q) & (l < q)) | ((l == h) & (l == q) & (np.arange(1, 16) <= 8))
+        right = ((l == h) & (l == q) & (np.arange(1, 16) > 8)) | ((l < q) & (q < h)) | \
+            ((l >= q) & ~((l == h) & (l == q)))
+        both = (l < q) & (q < h)
+        np.testing.assert_array_equal(ch.counts[a][:, 0], (left | both).sum(axis=0))
+        np.testing.assert_array_equal(ch.counts[a][:, 1], right.sum(axis=0))
