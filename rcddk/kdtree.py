@@ -82,7 +82,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from rchal.spec.numformats import f24_decode_array, f24_encode_array
 from rchal.spec.records import AXIS_LEAF, KD_NODE
@@ -103,8 +103,6 @@ N_PLANES = 15         # binned candidates per axis
 _F32_SIXTEEN = np.float32(16.0)
 
 _JOB = 255            # placeholder axis of an upper-tree node whose subtree is an exact job
-_PAR_MIN = 16384      # binned nodes with at least this many triangles count in parallel
-_PAR_CHUNKS = 16
 THREADS = max(1, min(4, os.cpu_count() or 1))
 """Threads for the exact subtrees (numba nogil); the result does not depend on it."""
 _LEFT, _RIGHT, _BOTH = 1, 2, 3
@@ -335,21 +333,6 @@ def _hist_serial(lo_a, hi_a, ids, k0, k1, q, hist_lo, hist_hi, diff):
             diff[j] -= 1
 
 
-@njit(cache=True, parallel=True)
-def _hist_parallel(lo_a, hi_a, ids, n, q, hist_lo, hist_hi, diff):
-    nch = _PAR_CHUNKS
-    hl = np.zeros((nch, 16), np.int64)
-    hh = np.zeros((nch, 16), np.int64)
-    df = np.zeros((nch, 17), np.int64)
-    size = (n + nch - 1) // nch
-    for c in prange(nch):
-        _hist_serial(lo_a, hi_a, ids, min(n, c * size), min(n, (c + 1) * size), q, hl[c], hh[c], df[c])
-    for c in range(nch):
-        hist_lo += hl[c]
-        hist_hi += hh[c]
-        diff += df[c]
-
-
 @njit(cache=True)
 def _binned_axis(lo_a, hi_a, ids, n, bmin, bmax, sa, yzs, yz, c_leaf, q, counts):
     """Best binned plane of one axis: (cost, plane index 0..14 or -1).
@@ -364,10 +347,7 @@ def _binned_axis(lo_a, hi_a, ids, n, bmin, bmax, sa, yzs, yz, c_leaf, q, counts)
     hist_lo = np.zeros(16, np.int64)
     hist_hi = np.zeros(16, np.int64)
     diff = np.zeros(17, np.int64)
-    if n >= _PAR_MIN:
-        _hist_parallel(lo_a, hi_a, ids, n, q, hist_lo, hist_hi, diff)
-    else:
-        _hist_serial(lo_a, hi_a, ids, 0, n, q, hist_lo, hist_hi, diff)
+    _hist_serial(lo_a, hi_a, ids, 0, n, q, hist_lo, hist_hi, diff)
     best = c_leaf
     best_i = -1
     cum_lo = 0
@@ -646,9 +626,9 @@ def _half_area64(box):
     return x * y + x * z + y * z
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def _bounds_kernel(v):
-    """2.1 for all triangles in one parallel pass, in the (3, N) layout of the builder.
+    """2.1 for all triangles in one pass, in the (3, N) layout of the builder.
 
     Returns quantised lo, hi (float32), event flags flo, fhi, f24-exactness okl, okh,
     float-order keys klo, khi, and the unquantised scene box smin, smax.
@@ -662,13 +642,13 @@ def _bounds_kernel(v):
     okh = np.empty((3, n), np.bool_)
     klo = np.empty((3, n), np.uint32)
     khi = np.empty((3, n), np.uint32)
-    nch = _PAR_CHUNKS
+    nch = 1
     cmin = np.full((nch, 3), np.inf, np.float32)
     cmax = np.full((nch, 3), -np.inf, np.float32)
     lob = lo.view(np.uint32)
     hib = hi.view(np.uint32)
     size = (n + nch - 1) // nch
-    for c in prange(nch):
+    for c in range(nch):
         for i in range(min(n, c * size), min(n, (c + 1) * size)):
             for a in range(3):
                 x0 = v[i, 0, a]
@@ -1155,23 +1135,28 @@ class KdTree:
 
 
 _EXECUTOR: ThreadPoolExecutor | None = None
+_EXECUTOR_THREADS = 0
 
 
 def _run_jobs(args: tuple) -> list[tuple]:
-    """Build the exact subtrees, split into contiguous job ranges of about equal triangle
-    counts, one range per thread (the numba worker releases the GIL)."""
+    """Build the exact subtrees: contiguous job ranges of about equal triangle counts (four
+    per thread, so a thread slowed down by other load does not hold up the rest), run on a
+    thread pool; the numba worker releases the GIL. The result does not depend on THREADS."""
     job_n = args[10]
     n_jobs = len(job_n)
-    workers = max(1, min(THREADS, n_jobs))
-    if workers == 1:
+    threads = max(1, int(THREADS))
+    if threads == 1 or n_jobs < 2:
         return [_exact_jobs(*args, 0, n_jobs)]
+    pieces = min(n_jobs, 4 * threads)
     cum = np.cumsum(job_n)
-    cuts = [0] + [int(np.searchsorted(cum, cum[-1] * w / workers)) for w in range(1, workers)] + [n_jobs]
+    cuts = [0] + [int(np.searchsorted(cum, cum[-1] * w / pieces)) for w in range(1, pieces)] + [n_jobs]
     ranges = [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
-    global _EXECUTOR
-    if _EXECUTOR is None or _EXECUTOR._max_workers < len(ranges):
-        _EXECUTOR = ThreadPoolExecutor(max_workers=max(len(ranges), THREADS),
-                                       thread_name_prefix="kdtree")
+    global _EXECUTOR, _EXECUTOR_THREADS
+    if _EXECUTOR is None or _EXECUTOR_THREADS != threads:
+        if _EXECUTOR is not None:
+            _EXECUTOR.shutdown(wait=False)
+        _EXECUTOR = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="kdtree")
+        _EXECUTOR_THREADS = threads
     futures = [_EXECUTOR.submit(_exact_jobs, *args, a, b) for a, b in ranges]
     return [f.result() for f in futures]
 

@@ -702,9 +702,9 @@ def test_result_does_not_depend_on_the_thread_count(monkeypatch):
     assert one.stats == three.stats
 
 
-def test_parallel_binned_counts_match_the_literal_rules():
-    # Large nodes count in parallel chunks; the counts must be those of the 2.6 rules.
-    n = kd._PAR_MIN + 1234
+def test_binned_counts_of_a_large_node_match_the_literal_rules():
+    # The histogram counting (plane estimate + exact fix-up) against the 2.6 rules, vectorised.
+    n = 20000
     rng = np.random.default_rng(61)
     lo = kd._quantise_bits(rng.integers(0, 17, (n, 3)).astype(F32))
     hi = kd._quantise_bits(lo + rng.integers(0, 3, (n, 3)).astype(F32))
