@@ -81,7 +81,7 @@ def best_of(v: np.ndarray, runs: int):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=5, help="builds per case, best is reported")
+    ap.add_argument("--runs", type=int, default=7, help="builds per case, best is reported")
     ap.add_argument("--no-startup", action="store_true", help="skip the compile measurements")
     args = ap.parse_args()
 

@@ -74,6 +74,26 @@ sum over inner nodes of C_node * SA(node) / SA(root) + sum over leaves of
 (C_node + C_prim * n) * SA(leaf) / SA(root), SA = XY + XZ + YZ (half surface area). This is
 the recursive split cost of 2.4 expanded over the tree; :func:`kdtree_sah` computes the same
 number from packed nodes with the stored split values.
+
+Implementation
+--------------
+All hot loops are numba ``njit(cache=True)`` over flat arrays, with explicit work stacks
+(no recursion, no Python objects). The build runs in three steps:
+
+1. ``_build_upper``: the binned nodes, depth-first; each non-root child with
+   8 < N <= 512 becomes a placeholder node and a *job* (its triangle ids and box).
+   Binned counting is a 16-bucket histogram per axis (plane estimate + exact fix-up
+   against the 15 stored plane values), classification is branch-free.
+2. ``_exact_jobs``: the exact subtrees, independent of each other, on a thread pool
+   (``THREADS``, default min(4, CPUs); the numba worker releases the GIL). Per job the
+   events of each axis are radix-sorted once into the vendor's merge order, which is a
+   total order (see ``_radix_events``), so each node keeps one event list per axis, a
+   child's lists are its parent's filtered in order, and the sweep is a single pass.
+3. ``_assemble``: the job subtrees spliced into the placeholders, giving the pre-order
+   tree with left child = n + 1 and the lists in leaf order; statistics.
+
+No numba ``prange``: its OpenMP workers spin after a parallel region and compete with the
+job threads on a small shared machine. The output is identical for any thread count.
 """
 from __future__ import annotations
 
@@ -244,34 +264,6 @@ def _surface_terms(box, a):
     y = box[3 + b] - box[b]
     z = box[3 + c] - box[c]
     return x * y + x * z + y * z, y + z, y * z, x * y, x * z
-
-
-@njit(cache=True, inline="always")
-def _count_le(q, x):
-    """Number of the 15 sorted plane values <= x."""
-    lo = 0
-    hi = 15
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if q[mid] <= x:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo
-
-
-@njit(cache=True, inline="always")
-def _count_lt(q, x):
-    """Number of the 15 sorted plane values < x."""
-    lo = 0
-    hi = 15
-    while lo < hi:
-        mid = (lo + hi) >> 1
-        if q[mid] < x:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo
 
 
 @njit(cache=True)
