@@ -24,6 +24,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from rcddk import kdtree  # noqa: E402
 from rcddk.kdtree import build_kdtree  # noqa: E402
 
 SIZES = (10_000, 65_536, 262_144)
@@ -69,14 +70,22 @@ def startup_times() -> tuple[float, float]:
     return out[0], out[1]
 
 
-def best_of(v: np.ndarray, runs: int):
-    best = float("inf")
-    tree = None
-    for _ in range(runs):
-        t = time.perf_counter()
-        tree = build_kdtree(v)
-        best = min(best, time.perf_counter() - t)
-    return best, tree
+def best_of(v: np.ndarray, runs: int, threads: int):
+    """Best wall time of `runs` builds with `threads` job threads, the CPU time of that run
+    (all threads) and the tree."""
+    saved = kdtree.THREADS
+    kdtree.THREADS = threads
+    try:
+        best, cpu, tree = float("inf"), 0.0, None
+        for _ in range(runs):
+            t, c = time.perf_counter(), time.process_time()
+            tree = build_kdtree(v)
+            dt, dc = time.perf_counter() - t, time.process_time() - c
+            if dt < best:
+                best, cpu = dt, dc
+        return best, cpu, tree
+    finally:
+        kdtree.THREADS = saved
 
 
 def main() -> None:
@@ -91,17 +100,21 @@ def main() -> None:
               f"cached load {cached:.2f} s")
     build_kdtree(random_triangles(1000))          # load/compile outside the timings
 
-    print(f"{'scene':<8} {'triangles':>9} {'build ms':>9} {'nodes':>8} {'leaves':>8} "
-          f"{'mean leaf':>9} {'max depth':>9} {'list':>8} {'SAH':>8}")
+    threads = kdtree.THREADS
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs; "
+          f"build = best wall time of {args.runs} (cpu = CPU time of that run, all threads)")
+    print(f"{'scene':<7} {'triangles':>9} {f'build ms ({threads} thr)':>17} {'cpu ms':>7} "
+          f"{'1 thr ms':>8} {'nodes':>7} {'leaves':>7} {'mean leaf':>9} {'depth':>5} "
+          f"{'list':>8} {'SAH':>7}")
     for name, make in (("random", random_triangles), ("sphere", sphere_mesh)):
         for n in SIZES:
             v = make(n)
-            dt, tree = best_of(v, args.runs)
+            dt, cpu, tree = best_of(v, args.runs, threads)
+            dt1, _, _ = best_of(v, args.runs, 1) if threads > 1 else (dt, cpu, tree)
             s = tree.stats
-            print(f"{name:<8} {len(v):>9} {dt * 1e3:>9.1f} {s.nodes:>8} {s.leaves:>8} "
-                  f"{s.mean_leaf_size:>9.2f} {s.max_depth:>9} {s.list_entries:>8} "
-                  f"{s.sah_cost:>8.1f}")
-
+            print(f"{name:<7} {len(v):>9} {dt * 1e3:>17.1f} {cpu * 1e3:>7.1f} {dt1 * 1e3:>8.1f} "
+                  f"{s.nodes:>7} {s.leaves:>7} {s.mean_leaf_size:>9.2f} {s.max_depth:>5} "
+                  f"{s.list_entries:>8} {s.sah_cost:>7.1f}")
 
 if __name__ == "__main__":
     main()

@@ -156,6 +156,8 @@ def _check_vertices(vertices: np.ndarray) -> np.ndarray:
     v = np.asarray(vertices)
     if v.ndim != 3 or v.shape[1:] != (3, 3):
         raise ValueError(f"vertices must have shape (N, 3, 3), got {v.shape}")
+    if v.shape[0] >= 1 << 24:
+        raise ValueError(f"{v.shape[0]} triangles: node and list fields are 24 bits wide")
     v = np.ascontiguousarray(v, dtype=np.float32)
     if not np.isfinite(v).all():
         raise ValueError("vertices must be finite")
