@@ -141,10 +141,13 @@ class Server:
         self._log_thread.join(5)
         return self.proc.returncode
 
-    def wait_for_log(self, text: str, timeout: float = 5.0) -> bool:
+    def count_log(self, text: str) -> int:
+        return sum(text in line for line in list(self.log))
+
+    def wait_for_log(self, text: str, timeout: float = 5.0, count: int = 1) -> bool:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            if any(text in line for line in self.log):
+            if self.count_log(text) >= count:
                 return True
             time.sleep(0.02)
         return False
@@ -268,12 +271,13 @@ d.camera = Camera(eye=(0, 1, 4), center=(0, 0, 0), near=0.1, view_width=0.12, vi
 d.lights = [Light(position=(2, 3, 3), ambient=(0.2, 0.2, 0.2))]
 floor = np.array([[[-3, -1, -3], [3, -1, 3], [3, -1, -3]], [[-3, -1, -3], [-3, -1, 3], [3, -1, 3]]], np.float32)
 d.set_static(TriangleSet(floor))
-print("go", flush=True)
 for k in range(1000):
     tri = np.array([[[0, 1, 0], [-1, -1, 0], [1, -1, 0]]], np.float32) + np.float32(0.01 * k)
     d.render(TriangleSet(tri))
+    if k == 0:
+        print("go", flush=True)
 """
-"""A host program that renders until it is killed."""
+"""A host program that renders 1024x768 frames back to back until it is killed."""
 
 
 @contextmanager
@@ -288,6 +292,7 @@ def own_server(*args: str):
 def test_hosts_that_vanish_mid_frame_leave_the_server_serving(servers) -> None:
     server = servers["socket"]
     host, port = server.url.removeprefix("socket://").rsplit(":", 1)
+    before = server.count_log("gone (peer_closed)")
     # 1. a host that stops in the middle of a link frame
     with socket.create_connection((host, int(port)), timeout=2) as s:
         s.sendall(encode(Frame(Kind.REQUEST, Op.MEM_WRITE, 1, payload=bytes(9000)))[:3000])
@@ -297,14 +302,14 @@ def test_hosts_that_vanish_mid_frame_leave_the_server_serving(servers) -> None:
     try:
         ready, _, _ = select.select([victim.stdout], [], [], 60)
         assert ready and victim.stdout.readline().strip() == "go"
-        time.sleep(0.3)
+        time.sleep(0.25)  # within a frame: upload, render or readback
         victim.kill()
         victim.wait(5)
     finally:
         if victim.poll() is None:
             victim.kill()
             victim.wait(5)
-    assert server.wait_for_log("gone (peer_closed)", 10)
+    assert server.wait_for_log("gone (peer_closed)", 10, count=before + 2), "".join(server.log)
     assert server.alive()
     images, _ = render_frames(Hal(connect(server.url, timeout=10)), 160, 120, 1)
     ref, _ = render_frames("inproc://", 160, 120, 1)
