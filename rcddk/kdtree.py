@@ -13,7 +13,7 @@ the vendor's builder step by step:
 * 2.2 the root box padded by 1e-4 of the extent (1e-4 absolute for a flat axis);
 * 2.3 the root is always binned; a child with N > 512 is binned, a child with N <= 512
   switches to the exact event sweep for its whole subtree (events sorted once, children
-  inherit the six sorted lists filtered in order); N <= 8 is always a leaf; no depth limit;
+  inherit them filtered in order, no re-sort); N <= 8 is always a leaf; no depth limit;
 * 2.4 the cost model in float32 (C_node = 1.7072, C_prim = 3.4623 + 0.0068);
 * 2.5 axes by decreasing extent (the vendor's strict comparisons), ties to the later
   candidate, an axis whose best cost is < 0.8 * C_leaf is taken at once, otherwise the
@@ -42,12 +42,14 @@ Choices where the spec is silent or where our issue asks for more
   classification and the children's box bound - uses q_i = f24(p_i), not the float p_i.
   Then a triangle is in every leaf whose stored-split box it overlaps (the issue: split
   planes that would misplace a triangle after f24 rounding must not lose it), and the
-  builder's boxes are exactly the boxes a decoder gets from the stored splits. With f24
-  triangle bounds this classifies like the vendor's float plane except that a triangle
-  starting exactly on the stored plane goes right only (the vendor lists it on both
-  sides); it differs in earnest only where f24 flushes (|p| < 2^-62) or saturates
-  (|p| >= 2^65) while the bound quantisation of 2.1 does not. The cost is evaluated one f24
-  ULP or less away from the vendor's plane, so near-ties can pick a different plane.
+  builder's boxes are exactly the boxes a decoder gets from the stored splits. As the
+  triangle bounds are f24 values too (2.1) and no f24 value lies between p and f24(p),
+  this classifies like the vendor's float plane, except that a triangle that only touches
+  the stored plane (starts on it for p > 0, ends on it for p < 0) is listed on its own
+  side only where the vendor lists it on both; it differs in earnest only where f24 flushes
+  (|p| < 2^-62) or saturates (|p| >= 2^65) while the bound quantisation of 2.1 does not.
+  The cost is evaluated one f24 ULP or less away from the vendor's plane, so near-ties can
+  pick a different plane, and the children's boxes end at f24(p) instead of p.
 * A binned candidate whose stored value is not strictly inside the node box is skipped
   (it can only give an empty child or one equal to the parent); an exact candidate whose
   position is not exactly f24-representable (only outside the f24 range) is skipped too.
