@@ -13,7 +13,7 @@ Measured, in one run:
 The pty is not rate-limited like a real line: a real 3 Mbaud UART moves 0.29 MiB/s, so the
 table also gives the line-rate bound of one frame on such a line.
 
-    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.links [--mib 16] [--frames 5] [--quick]
+    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.links [--mib 16] [--frames 7] [--repeats 3] [--quick]
 """
 from __future__ import annotations
 
@@ -109,79 +109,85 @@ class Server:
                 self.proc.kill()
 
 
-def throughput(hal, mib: int) -> tuple[float, float]:
+def throughput(hal, mib: int, repeats: int) -> tuple[float, float]:
+    """Best of ``repeats`` write and read rates of ``mib`` MiB, MiB/s (bandwidth: the best run
+    is the one least disturbed by other work on the machine)."""
     data = np.random.default_rng(1).integers(0, 256, mib << 20, dtype=np.uint8)
     addr = 64 << 20
-    t0 = time.perf_counter()
-    hal.write_mem(addr, data)
-    t1 = time.perf_counter()
-    back = hal.read_mem(addr, data.size)
-    t2 = time.perf_counter()
-    if not np.array_equal(back, data):
-        raise SystemExit("memory read back differs")
-    return mib / (t1 - t0), mib / (t2 - t1)
-
-
-def frames(hal, count: int):
-    from rcddk.driver import Driver
-    d = Driver(hal, W, H)
-    n_tris = cornell_scene(d)
-    d.render(moving_cube(0))  # warm: static upload, caches, first-frame compile
-    images, times = [], []
-    for f in range(1, count + 1):
+    wr = rd = 0.0
+    for _ in range(repeats):
         t0 = time.perf_counter()
-        images.append(d.render(moving_cube(f)))
-        total = time.perf_counter() - t0
-        times.append((total, d.times.upload, d.times.render, d.times.readback))
-    return images, np.median(np.array(times), axis=0) * 1000, n_tris
+        hal.write_mem(addr, data)
+        t1 = time.perf_counter()
+        back = hal.read_mem(addr, data.size)
+        t2 = time.perf_counter()
+        if not np.array_equal(back, data):
+            raise SystemExit("memory read back differs")
+        wr, rd = max(wr, mib / (t1 - t0)), max(rd, mib / (t2 - t1))
+    return wr, rd
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--mib", type=int, default=16)
-    ap.add_argument("--frames", type=int, default=5)
-    ap.add_argument("--quick", action="store_true", help="4 MiB, 2 frames")
+    ap.add_argument("--frames", type=int, default=7)
+    ap.add_argument("--repeats", type=int, default=3, help="throughput runs per transport (best kept)")
+    ap.add_argument("--quick", action="store_true", help="4 MiB once, 2 frames")
     args = ap.parse_args()
     if args.quick:
-        args.mib, args.frames = 4, 2
+        args.mib, args.frames, args.repeats = 4, 2, 1
+    from rcddk.driver import Driver
     from rchal import open_hal
 
     tmp = tempfile.mkdtemp(prefix="rc-bench-links-")
     servers = {}
+    hals = {}
     try:
         servers["serial (pty)"] = Server("--pty")
         servers["socket (TCP)"] = Server("--tcp", "127.0.0.1:0")
         servers["usbsim (pyusb)"] = Server("--usbsim", os.path.join(tmp, "rc.sock"))
-        rows = []
-        ref = None
-        for name, url in [("inproc", "inproc://")] + [(k, s.url) for k, s in servers.items()]:
-            hal = open_hal(url)
-            try:
-                wr, rd = throughput(hal, args.mib)
-                images, ms, n_tris = frames(hal, args.frames)
-                payload = getattr(hal.transport, "payload", None)
-            finally:
-                hal.close()
-            if ref is None:
-                ref = images
-            same = all(np.array_equal(a, b) for a, b in zip(images, ref))
-            rows.append((name, payload, wr, rd, *ms, same))
-        base = rows[0][4]
+        urls = {"inproc": "inproc://", **{k: s.url for k, s in servers.items()}}
+        hals = {name: open_hal(url) for name, url in urls.items()}
+        rates = {name: throughput(hal, args.mib, args.repeats) for name, hal in hals.items()}
+        drivers = {}
+        for name, hal in hals.items():
+            drivers[name] = Driver(hal, W, H)
+            n_tris = cornell_scene(drivers[name])
+            drivers[name].render(moving_cube(0))  # warm: static upload, caches, first-frame compile
+        # frames interleaved across transports, so that load from elsewhere hits all alike
+        times = {name: [] for name in hals}
+        images = {name: [] for name in hals}
+        for f in range(1, args.frames + 1):
+            for name, d in drivers.items():
+                t0 = time.perf_counter()
+                images[name].append(d.render(moving_cube(f)))
+                times[name].append((time.perf_counter() - t0, d.times.upload, d.times.render, d.times.readback))
+        ms = {name: np.median(np.array(t), axis=0) * 1000 for name, t in times.items()}
+        base = ms["inproc"]
         fb_bytes = 4 * W * H
-        print(f"\nbench.links: {args.mib} MiB memory write/read; {args.frames} frames {W}x{H} of a "
-              f"Cornell-box room ({n_tris} static triangles, a moving 10-triangle block, 4 lights, "
-              f"shadows), median per frame\n")
-        head = (f"{'transport':<16} {'payload':>7} {'write MiB/s':>11} {'read MiB/s':>10} {'frame ms':>9} "
-                f"{'upload':>7} {'render':>7} {'readback':>8} {'overhead ms':>11} {'x inproc':>8} {'same':>5}")
+        print(f"\nbench.links: {args.mib} MiB memory write/read (best of {args.repeats}); {args.frames} frames "
+              f"{W}x{H} of a Cornell-box room ({n_tris} static triangles, a moving 10-triangle block, "
+              f"4 lights, shadows), interleaved across transports, median ms per frame\n")
+        head = (f"{'transport':<16} {'payload':>7} {'write MiB/s':>11} {'read MiB/s':>10} {'frame':>7} "
+                f"{'upload':>7} {'render':>7} {'readback':>8} {'overhead':>8} {'x inproc':>8} {'same':>5}")
         print(head)
         print("-" * len(head))
-        for name, payload, wr, rd, total, up, ren, rb, same in rows:
-            print(f"{name:<16} {payload or '-':>7} {wr:>11.1f} {rd:>10.1f} {total:>9.1f} {up:>7.1f} {ren:>7.1f} "
-                  f"{rb:>8.1f} {total - base:>11.1f} {total / base:>8.2f} {'yes' if same else 'NO':>5}")
+        for name in hals:
+            total, up, ren, rb = ms[name]
+            over = total - base[0]
+            payload = getattr(hals[name].transport, "payload", None)
+            same = all(np.array_equal(a, b) for a, b in zip(images[name], images["inproc"]))
+            print(f"{name:<16} {payload or '-':>7} {rates[name][0]:>11.1f} {rates[name][1]:>10.1f} {total:>7.1f} "
+                  f"{up:>7.1f} {ren:>7.1f} {rb:>8.1f} {over:>8.1f} {total / base[0]:>8.2f} "
+                  f"{'yes' if same else 'NO':>5}")
         line = UART_BAUD / 10 / (1 << 20)
-        print(f"\nA real {UART_BAUD // 1_000_000} Mbaud UART moves {line:.2f} MiB/s: one {W}x{H} framebuffer "
-              f"({fb_bytes / (1 << 20):.2f} MiB) alone takes {fb_bytes / (UART_BAUD / 10):.1f} s on it.")
+        print(f"\noverhead: median frame time minus inproc's; render: CONTROL start to end as the host sees "
+              f"it (the device's work plus the link's round trips).\nA real {UART_BAUD // 1_000_000} Mbaud UART "
+              f"moves {line:.2f} MiB/s: one {W}x{H} framebuffer ({fb_bytes / (1 << 20):.2f} MiB) alone takes "
+              f"{fb_bytes / (UART_BAUD / 10):.1f} s on it.")
     finally:
+        for hal in hals.values():
+            hal.close()
         for s in servers.values():
             s.stop()
         try:

@@ -37,6 +37,8 @@ from rchal.url import open_transport
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 URL_WAIT = 60.0
 """Seconds a server may take to print its URL (imports numba and the device model)."""
+FRAME_BUDGET = 60.0
+"""Seconds one request may take on the links of these tests (a first frame that compiles)."""
 NO_REPORT = ("frame_count",)
 """Counters that differ between devices for reasons other than the frame (frames served so far)."""
 
@@ -175,11 +177,17 @@ def reference():
 
 
 def connect(url: str, timeout: float = 3.0, **options):
-    """A transport on ``url``, retried while the server still finishes the previous host."""
+    """A transport on ``url``, retried while the server still finishes the previous host.
+
+    Requests may take up to a minute (``FRAME_BUDGET``): a server whose numba cache is cold
+    compiles its kernels inside the first frame, keeping the link alive with BUSY frames.
+    """
+    options = {"timeout": FRAME_BUDGET, **options}
+    query = "&".join(f"{k}={v}" for k, v in options.items())
     deadline = time.monotonic() + timeout
     while True:
         try:
-            return open_transport(url + ("?" + "&".join(f"{k}={v}" for k, v in options.items()) if options else ""))
+            return open_transport(url + ("&" if "?" in url else "?") + query)
         except TransportError as e:
             if "in use" not in str(e) or time.monotonic() > deadline:
                 raise
@@ -218,7 +226,7 @@ def test_100_frames_through_a_noisy_cable_are_bit_identical(servers) -> None:
                         weights={"drop": 1, "flip": 1, "duplicate": 1, "delay": 0.2}, delay=0.01).start()
     try:
         # small frames so that most survive the noise; a short per-try deadline on loopback
-        client = connect_through(host_end, reply_timeout=0.03, retries=15, max_payload=256)
+        client = connect_through(host_end, reply_timeout=0.03, retries=15, max_payload=256, timeout=FRAME_BUDGET)
         images, _ = render_frames(Hal(client), 32, 24, frames, spheres=1, rings=8)
     finally:
         relay.close()
@@ -240,7 +248,7 @@ def test_a_cable_pulled_mid_frame_is_reported_within_2_s_and_the_server_serves_t
     host_end, relay_host = pipe_pair()
     relay = FaultyRelay(relay_host, open_serial_stream(server.url)).start()
     try:
-        hal = Hal(connect_through(host_end))
+        hal = Hal(connect_through(host_end, timeout=FRAME_BUDGET))
         driver = Driver(hal, 160, 120)
         setup_scene(driver)
         driver.render(dynamic(0))
@@ -297,7 +305,7 @@ def test_hosts_that_vanish_mid_frame_leave_the_server_serving(servers) -> None:
     with socket.create_connection((host, int(port)), timeout=2) as s:
         s.sendall(encode(Frame(Kind.REQUEST, Op.MEM_WRITE, 1, payload=bytes(9000)))[:3000])
     # 2. a host process killed while its frame renders or reads back
-    code = VICTIM % (server.url,)
+    code = VICTIM % (f"{server.url}?timeout={FRAME_BUDGET}",)
     victim = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, stdout=subprocess.PIPE, text=True)
     try:
         ready, _, _ = select.select([victim.stdout], [], [], 60)
