@@ -4,6 +4,12 @@ A record is a bit stream over little-endian DWORDs: stream bit b is bit (b mod 3
 b // 32, and a field of ``width`` bits at stream bit ``bit`` may straddle two DWORDs. The
 vendor packs its consecutive 24-bit fields this way. ``Record.pack`` and ``Record.unpack``
 work on whole numpy arrays of records: (N, dwords) uint32.
+
+The ``*_F32`` records are the simulator's extension memory format (DESIGN.md section 6,
+the ``f32`` and ``f64`` precision variants): the same values as the hardware's records, held
+as IEEE float32 words (kind ``f32``) instead of f24, so that nothing is quantised. Only the
+device model reads them (the DDK writes them when SIMX.id answers and the variant is f32 or
+f64); a real board only ever gets the f24 records.
 """
 from __future__ import annotations
 
@@ -14,12 +20,15 @@ import numpy as np
 
 from .numformats import f24_decode_array, f24_encode_array
 
-U, F24 = "u", "f24"
+U, F24, F32 = "u", "f24", "f32"
 
 
 @dataclass(frozen=True)
 class RField:
-    """A field of a record: stream bit offset, width and type (``u`` or ``f24``)."""
+    """A field of a record: stream bit offset, width and type (``u``, ``f24`` or ``f32``).
+
+    An ``f32`` field is a whole DWORD holding an IEEE float32 bit pattern.
+    """
 
     name: str
     bit: int
@@ -44,6 +53,8 @@ class Record:
             m = ((1 << f.width) - 1) << f.bit
             if used & m or f.bit + f.width > 8 * self.size:
                 raise ValueError(f"{self.name}.{f.name}: overlaps or runs past the record")
+            if f.kind == F32 and (f.width != 32 or f.bit % 32):
+                raise ValueError(f"{self.name}.{f.name}: an f32 field is one whole DWORD")
             used |= m
 
     @property
@@ -61,7 +72,8 @@ class Record:
         """Records as an (N, dwords) uint32 array. Unnamed fields are 0 (or their constant).
 
         f24 fields take floats (encoded with the hardware's truncation) unless the argument
-        is an unsigned integer array, which is taken as raw f24 words.
+        is an unsigned integer array, which is taken as raw f24 words; f32 fields take floats
+        (rounded to float32) or raw uint32 bit patterns the same way.
         """
         if n is None:
             n = max((np.size(v) for v in values.values()), default=1)
@@ -73,6 +85,8 @@ class Record:
             v = np.broadcast_to(np.asarray(value), (n,))
             if f.kind == F24 and v.dtype.kind == "f":
                 raw = f24_encode_array(v).astype(np.uint64)
+            elif f.kind == F32 and v.dtype.kind == "f":
+                raw = np.ascontiguousarray(v, dtype=np.float32).view(np.uint32).astype(np.uint64)
             else:
                 if v.dtype.kind == "f" or (v.dtype.kind == "i" and np.any(v < 0)):
                     raise ValueError(f"{self.name}.{name}: unsigned integers expected, got {v.dtype}")
@@ -97,11 +111,11 @@ class Record:
         return (v & np.uint64((1 << f.width) - 1)).astype(np.uint32)
 
     def unpack(self, words: np.ndarray) -> dict[str, np.ndarray]:
-        """Every field of every record: f24 fields as float32, the others as uint32."""
+        """Every field of every record: f24 and f32 fields as float32, the others as uint32."""
         out = {}
         for f in self.fields:
             r = self.raw(words, f.name)
-            out[f.name] = f24_decode_array(r) if f.kind == F24 else r
+            out[f.name] = f24_decode_array(r) if f.kind == F24 else r.view(np.float32) if f.kind == F32 else r
         return out
 
 
@@ -157,8 +171,86 @@ TRANSMIT = Record("transmit", 8, (
     RField("a", 48, 16, U, "unused, 0"),
 ), doc="shadow transmittance per material (index = material name)")
 
-RECORDS: tuple[Record, ...] = (KD_NODE, LIST_ENTRY, TRIANGLE, GROUP_BOX, PRIMITIVE_INFO, TRANSMIT)
 MATERIAL_COUNT = 512
+LIGHT_COUNT = 8
+
+
+def _seq32(names, start=0):
+    return tuple(RField(n, start + 32 * i, 32, F32) for i, n in enumerate(names))
+
+
+def _flags_at(bit):
+    """The flag fields of a triangle record's last DWORD, at the same offsets inside it."""
+    return tuple(RField(f.name, bit + f.bit - 224, f.width, f.kind, f.doc) for f in _PRIM_FLAGS)
+
+
+TRI_COEFFICIENTS = ("bd", "cd", "bnu", "bnv", "cnu", "cnv", "nd", "nu", "nv")
+
+TRIANGLE_F32 = Record("triangle_f32", 40, (
+    *_seq32(TRI_COEFFICIENTS),
+    *_flags_at(288),
+), doc="extension (f32 format): the Wald record as float32; DWORD 9 holds the flags at the bit "
+       "positions DWORD 7 of a triangle record has them. Slot i parallels primitive slot i")
+
+GROUP_BOX_F32 = Record("group_box_f32", 40, (
+    *_seq32(("min_x", "min_y", "min_z", "max_x", "max_y", "max_z")),
+    RField("root", 192, 24, U, "root node index of the group's tree"),
+    *(f for f in _flags_at(288) if f.name == "type"),
+), constant={"type": PRIM_TYPE_GROUP},
+    doc="extension (f32 format): a group box as float32, in the f32 slot of its group-box primitive")
+
+INFO_VALUES = tuple(f"n{i}_{c}" for i in range(3) for c in "xyz") + \
+    tuple(f"{c}{i}" for i in range(3) for c in "uv") + ("base_lod",)
+
+PRIMITIVE_INFO_F32 = Record("primitive_info_f32", 64, _seq32(INFO_VALUES),
+                            doc="extension (f32 format): normals, texture coordinates and LOD base "
+                                "as float32; slot i parallels primitive slot i (flags: TRIANGLE_F32)")
+
+FRAME_F32_VALUES = ("eye_x", "eye_y", "eye_z", "basis0_x", "basis0_y", "basis0_z",
+                    "basis1_x", "basis1_y", "basis1_z", "basis2_x", "basis2_y", "basis2_z",
+                    "distance", "pixel_size_x", "pixel_size_y", "start_x", "start_y",
+                    "background_r", "background_g", "background_b", "threshold_weight",
+                    "min_dist", "camera_atten_start", "camera_atten_end", "camera_atten_w0",
+                    "camera_atten_w1", "camera_atten_w2",
+                    "min_x", "min_y", "min_z", "max_x", "max_y", "max_z")
+"""The f24 register fields of OPTION, CONTROL and AST that FRAME_F32 repeats, in its order."""
+
+FRAME_F32 = Record("frame_f32", 144, _seq32(FRAME_F32_VALUES),
+                   doc="extension (f32 format): the frame's f24 registers (OPTION camera and "
+                       "threshold, CONTROL pixel geometry and background, AST box and min_dist) "
+                       "as float32, same names")
+
+LIGHT_F32_VALUES = ("position_x", "position_y", "position_z", "direction_x", "direction_y",
+                    "direction_z", "cos_in", "cos_out", "falloff", "ambient_r", "ambient_g",
+                    "ambient_b", "diffuse_r", "diffuse_g", "diffuse_b", "specular_r",
+                    "specular_g", "specular_b", "atten_start", "atten_end", "atten_w0",
+                    "atten_w1", "atten_w2")
+"""The f24 fields of a LIGHT slot, in register order (type and atten_enable stay in LIGHT)."""
+
+LIGHT_F32 = Record("light_f32", 96, _seq32(LIGHT_F32_VALUES),
+                   doc="extension (f32 format): one LIGHT slot's f24 fields as float32")
+
+MATERIAL_F32_VALUES = ("ambient_r", "ambient_g", "ambient_b", "diffuse_r", "diffuse_g",
+                       "diffuse_b", "specular_r", "specular_g", "specular_b", "specular_level",
+                       "specular_exponent", "reflectance", "transmittance", "refraction_index",
+                       "transmit_r", "transmit_g", "transmit_b")
+"""A MATERIAL slot's f24 fields in register order, then its transmit record (shadow
+transmittance per channel) unquantised (texture words stay in MATERIAL)."""
+
+MATERIAL_F32 = Record("material_f32", 80, _seq32(MATERIAL_F32_VALUES),
+                      doc="extension (f32 format): one MATERIAL slot's f24 fields and its "
+                          "transmit record as float32")
+
+F32_STATE_FRAME = 0
+F32_STATE_LIGHTS = 0x100
+F32_STATE_MATERIALS = 0x400
+F32_STATE_BYTES = F32_STATE_MATERIALS + MATERIAL_COUNT * MATERIAL_F32.size
+"""Byte layout of the f32 state block at SIMX.f32_state: FRAME_F32 at +0, LIGHT_F32[8] at
++0x100, MATERIAL_F32[512] at +0x400 (index = material name)."""
+
+RECORDS: tuple[Record, ...] = (KD_NODE, LIST_ENTRY, TRIANGLE, GROUP_BOX, PRIMITIVE_INFO, TRANSMIT,
+                               TRIANGLE_F32, GROUP_BOX_F32, PRIMITIVE_INFO_F32, FRAME_F32,
+                               LIGHT_F32, MATERIAL_F32)
 
 FRAMEBUFFER_PACKING = {
     0: (0, 8, 16, 24),   # ABGR: R bits 7:0, G 15:8, B 23:16, A 31:24

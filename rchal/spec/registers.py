@@ -268,6 +268,15 @@ VARIANTS = ("f24", "f64", "f24x", "f32")
 
 SIMX_COUNTERS = ("node_visits", "triangle_tests", "texel_fetches", "shadow_rays", "secondary_rays")
 
+UNIT_TOP_LEVEL, UNIT_TEXTURE, UNIT_SHADOW, UNIT_SECONDARY = 1, 2, 4, 8
+SIMX_UNITS = {UNIT_TOP_LEVEL: "top_level", UNIT_TEXTURE: "texture", UNIT_SHADOW: "shadow",
+              UNIT_SECONDARY: "secondary"}
+"""Bits of SIMX.units_used: the units the kernel of the last frame contained. top_level: the
+loop over several trees (def_list_num > 1); texture: texel fetches (a used material enables
+a diffuse or normal texture); shadow: shadow rays (OPTION.shadow and a light whose diffuse or
+specular is not 0); secondary: reflection / refraction rays (ray_bounce > 0 and a used
+material that reflects, transmits or has a texture that may cut out)."""
+
 SIMX_ERRORS = {
     0: "none",
     1: "memory access out of range",
@@ -283,7 +292,7 @@ SIMX_ERRORS = {
 }
 """SIMX.error_code values."""
 
-SIMX = Block("SIMX", 0x08000, 16, (
+SIMX = Block("SIMX", 0x08000, 32, (
     _f("id", 0x00, access=RO, reset=SIMX_ID, doc='"RCSX": the software model answers'),
     _f("version", 0x04, 0, 16, access=RO, reset=1),
     _f("variant", 0x08, 0, 4, doc="precision: " + ", ".join(f"{i} {v}" for i, v in enumerate(VARIANTS))),
@@ -293,6 +302,16 @@ SIMX = Block("SIMX", 0x08000, 16, (
     _f("watchdog", 0x14, reset=0, doc="max traversal steps per ray; 0 = the model's default"),
     _f("frame_count", 0x18, access=RO, doc="frames rendered since reset"),
     *(_f(f"{name}", 0x1C + 4 * i, access=RO, doc="last frame") for i, name in enumerate(SIMX_COUNTERS)),
+    _f("units_used", 0x30, 0, 8, access=RO,
+       doc="units in the last frame's kernel: " + ", ".join(f"{k} {v}" for k, v in SIMX_UNITS.items())),
+    _f("f32_enable", 0x34, 0, 1, doc="1: the f32 extension records below are valid; variants f32 "
+                                     "and f64 read their values from them (0: from the f24 records)"),
+    _f("f32_primitive", 0x38, doc="device byte address of triangle_f32 / group_box_f32 records "
+                                  "(40 bytes, parallel to CONFIG.primitive)"),
+    _f("f32_primitive_info", 0x3C, doc="primitive_info_f32 records (64 bytes, parallel to "
+                                       "CONFIG.primitive_info)"),
+    _f("f32_state", 0x40, doc="f32 state block: frame_f32 at +0, light_f32[8] at +0x100, "
+                              "material_f32[512] at +0x400"),
 ), doc="simulator extension (not vendor hardware)")
 
 BLOCKS: tuple[Block, ...] = (INFO, CONFIG, CONTROL, OPTION, REPORT, AST, SIMX, LIGHT, MATERIAL)
