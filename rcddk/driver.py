@@ -17,7 +17,7 @@ from rchal.hal import Hal
 from rchal.spec.records import FRAMEBUFFER_PACKING, GROUP_BOX, MATERIAL_COUNT
 from rchal.spec.registers import AST, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION, REPORT, SIMX, \
     SIMX_ERRORS, SIMX_ID
-from .encode import (light_block, material_block, option_words, pixel_geometry,
+from .encode import (f24_box_words, light_block, material_block, option_words, pixel_geometry,
                      primitive_info_records, transmit_records, triangle_records)
 from .heap import DeviceHeap
 from .regions import Region
@@ -245,19 +245,18 @@ class Driver:
 
 
 def _ast_words(n: int, root: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    vals = {"def_list_num": n, "def_list_addr": 0, "root_index": int(root)}
-    vals.update({f"min_{c}": float(lo[i]) for i, c in enumerate("xyz")})
-    vals.update({f"max_{c}": float(hi[i]) for i, c in enumerate("xyz")})
-    words = AST.pack(vals)
+    words = AST.pack({"def_list_num": n, "def_list_addr": 0, "root_index": int(root)})
+    lw, hw = f24_box_words(lo, hi)
+    for i, c in enumerate("xyz"):
+        words[AST.field(f"min_{c}").word] = lw[i]
+        words[AST.field(f"max_{c}").word] = hw[i]
     words[AST.field("min_dist").word] = MIN_DIST
     return words
 
 
 def _group_records(s: _Encoded, d: _Encoded) -> np.ndarray:
-    boxes = [(s.tree, s.node_start), (d.tree, d.node_start)]
-    lo = np.array([b[0].box_min for b in boxes], dtype=np.float32)
-    hi = np.array([b[0].box_max for b in boxes], dtype=np.float32)
-    return GROUP_BOX.pack(2, min_x=lo[:, 0], min_y=lo[:, 1], min_z=lo[:, 2], max_x=hi[:, 0],
-                          max_y=hi[:, 1], max_z=hi[:, 2],
-                          root=np.array([b[1] for b in boxes], dtype=np.uint32))
-
+    lw, hw = f24_box_words(np.array([s.tree.box_min, d.tree.box_min]),
+                           np.array([s.tree.box_max, d.tree.box_max]))
+    return GROUP_BOX.pack(2, **{f"min_{c}": lw[:, i] for i, c in enumerate("xyz")},
+                          **{f"max_{c}": hw[:, i] for i, c in enumerate("xyz")},
+                          root=np.array([s.node_start, d.node_start], dtype=np.uint32))

@@ -10,12 +10,28 @@ import math
 
 import numpy as np
 
-from rchal.spec.numformats import f16_encode_array
+from rchal.spec.numformats import f16_encode_array, f24_decode_array, f24_encode_array
 from rchal.spec.records import PRIMITIVE_INFO, TRANSMIT, TRIANGLE
 from rchal.spec.registers import LIGHT, MATERIAL, OPTION
 from .scene import DIRECTIONAL, SPOT, Camera, Light, Material, TriangleSet
 
 DEGENERATE = 10000.0
+
+
+def f24_box_words(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """f24 words of a box rounded outward, so the stored box contains the true one.
+
+    f24 encoding truncates toward zero, which moves a negative minimum and a positive
+    maximum inward by up to one ULP (1.5 units at 1e5); one step of the pattern (sign-
+    magnitude: +1 is one ULP away from zero) puts them back outside.
+    """
+    lo = np.asarray(lo, dtype=np.float32)
+    hi = np.asarray(hi, dtype=np.float32)
+    lw, hw = f24_encode_array(lo), f24_encode_array(hi)
+    lq, hq = f24_decode_array(lw), f24_decode_array(hw)
+    lw = np.where((lq > lo) & (lw & 0x7FFFFF < 0x7FFFFF), np.where(lw == 0, 0x810000, lw + 1), lw)
+    hw = np.where((hq < hi) & (hw & 0x7FFFFF < 0x7FFFFF), np.where(hw == 0, 0x010000, hw + 1), hw)
+    return lw.astype(np.uint32), hw.astype(np.uint32)
 
 
 def wald_coefficients(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -137,3 +137,26 @@ def test_texture_upload_word_and_memory_reuse():
     release_texture(d, up)
     again = upload_texture(d, mip_chain(gradient_texture()))
     assert again.address == up.address           # the freed range is reused
+
+
+@given(st.lists(st.floats(-1e6, 1e6, width=32), min_size=6, max_size=6))
+def test_boxes_are_rounded_outward(vals):
+    from rchal.spec.numformats import f24_decode_array
+    from rcddk.encode import f24_box_words
+    lo = np.minimum(vals[:3], vals[3:]).astype(np.float32)
+    hi = np.maximum(vals[:3], vals[3:]).astype(np.float32)
+    lw, hw = f24_box_words(lo, hi)
+    dl, dh = f24_decode_array(lw), f24_decode_array(hw)
+    assert np.all(dl <= lo) and np.all(dh >= hi)
+    # and never by more than one ULP of the value (2^-16 relative, or the smallest f24)
+    assert np.all(lo - dl <= np.abs(lo) * 2.0 ** -15 + 2.0 ** -61)
+    assert np.all(dh - hi <= np.abs(hi) * 2.0 ** -15 + 2.0 ** -61)
+
+
+def test_box_rounding_examples():
+    from rcddk.encode import f24_box_words
+    lw, hw = f24_box_words(np.array([-100000.7, 1.0, 0.0]), np.array([100000.7, 2.0, 0.0]))
+    from rchal.spec.numformats import f24_decode_array
+    assert f24_decode_array(lw)[0] < -100000.7 and f24_decode_array(hw)[0] > 100000.7
+    assert f24_decode_array(lw)[1] == 1.0 and f24_decode_array(hw)[1] == 2.0  # exact stays
+    assert lw[2] == 0 and hw[2] == 0
