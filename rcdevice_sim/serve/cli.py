@@ -188,7 +188,10 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
 
+    announced: list[str] = []
+
     def announce(url: str) -> None:
+        announced.append(url)
         log.info("serving %s (%s, %d MiB) at %s", "the device model", args.precision, args.memory_mib, url)
         print(url, flush=True)
 
@@ -227,7 +230,8 @@ def main(argv: list[str] | None = None) -> int:
                 fn()
             except OSError:
                 pass
-        log.info("stopped")
+        if announced:
+            log.info("stopped serving %s", announced[0])
 
 
 def _run_in_thread(target: Callable[[], None], stop: threading.Event) -> None:
