@@ -11,7 +11,7 @@ import pytest
 
 from rcapi import *  # noqa: F401,F403
 from rcapi import Context
-from examples.guide_translate import TRIANGLE_POS, on_initialize
+from examples.guide_3_2_translate import TRIANGLE_POS, on_initialize
 
 W, H = 800, 480
 
