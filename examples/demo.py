@@ -1,21 +1,166 @@
-"""``make demo``: render the guide's examples through the whole stack on the default device.
+"""``make demo``: every example of the guide through the whole stack on the default device.
 
-Each example writes its PNG under out/ and prints its frame times; the demo adds the
-first-frame time (which includes compiling or loading the device's numba kernels).
+Each example runs in the framework's test mode (3 frames) at 800x480 and writes
+out/<example>_<frame>.png; the demo then writes out/contact_sheet.png (frame 0 of every
+example, labelled) and prints a table of the triangles and the frame times, the total
+time and the time of the first frame (which includes compiling or loading the numba
+kernels of the kd-tree builder and of the device).
+
+    python -m examples.demo [--size 800x480] [--out out] [--device URL] [--only NAME ...]
+
+Columns (milliseconds): ``init`` = on_initialize (textures, the static scene's kd tree);
+``frame 0`` = the first frame; the others are the mean over the later frames: ``frame``
+= on_draw + rcFinish + readback, ``api`` = the API's share (primitive assembly, state
+hand-over), then the driver's FrameTimes: ``build`` (dynamic kd tree and encoding),
+``upload`` (memory and registers), ``render`` (the device), ``readback``.
 """
 from __future__ import annotations
 
-import importlib
+import argparse
+import os
+import sys
 import time
 
-EXAMPLES = ("examples.guide_translate",)
+import numpy as np
+
+from . import EXAMPLES, example_class
+
+BAR = 30
 
 
-def main() -> None:
-    for name in EXAMPLES:
-        t0 = time.perf_counter()
-        importlib.import_module(name).main([])
-        print(f"{name}: {time.perf_counter() - t0:.2f} s in all")
+class Progress:
+    """A plain-text progress bar over the frames of all examples (no dependency)."""
+
+    def __init__(self, total: int, stream=None) -> None:
+        self.total, self.done = total, 0
+        self.stream = stream if stream is not None else sys.stdout
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.t0 = time.perf_counter()
+        self.label = ""
+
+    def line(self) -> str:
+        n = BAR * self.done // max(self.total, 1)
+        return (f"[{'#' * n}{'.' * (BAR - n)}] {self.done:3d}/{self.total} frames "
+                f"{time.perf_counter() - self.t0:6.1f} s  {self.label}")
+
+    def show(self, label: str | None = None) -> None:
+        """Redraw the bar (on a terminal) or print it (elsewhere, once per label)."""
+        if label is not None:
+            self.label = label
+        if self.tty:
+            self.stream.write("\r" + self.line().ljust(100)[:100])
+        elif label is not None:
+            self.stream.write(self.line() + "\n")
+        self.stream.flush()
+
+    def step(self) -> None:
+        self.done += 1
+        self.show()
+
+    def close(self) -> None:
+        self.label = "done"
+        if self.tty:
+            self.show()
+            self.stream.write("\n")
+        else:
+            self.stream.write(self.line() + "\n")
+        self.stream.flush()
+
+
+def contact_sheet(images: list[tuple[str, np.ndarray]], columns: int = 4, width: int = 266):
+    """A labelled grid of images (PIL.Image): each scaled to ``width`` pixels wide."""
+    from PIL import Image, ImageDraw
+
+    pad, label_h = 6, 16
+    tiles = []
+    for name, img in images:
+        im = Image.fromarray(img)
+        h = max(1, round(im.height * width / im.width))
+        tiles.append((name, im.resize((width, h), Image.LANCZOS)))
+    th = max(t.height for _, t in tiles) if tiles else 1
+    rows = (len(tiles) + columns - 1) // columns
+    sheet = Image.new("RGB", (pad + columns * (width + pad), pad + rows * (th + label_h + pad)),
+                      (24, 24, 28))
+    draw = ImageDraw.Draw(sheet)
+    for k, (name, tile) in enumerate(tiles):
+        x = pad + (k % columns) * (width + pad)
+        y = pad + (k // columns) * (th + label_h + pad)
+        draw.text((x + 2, y + 2), name, fill=(235, 235, 235))
+        sheet.paste(tile, (x, y + label_h))
+    return sheet
+
+
+def _ms(seconds: float) -> str:
+    return f"{seconds * 1e3:.1f}"
+
+
+def table(runs) -> str:
+    """The markdown table of the runs' triangles and times."""
+    head = ["example", "triangles", "init", "frame 0", "frame", "api", "build", "upload",
+            "render", "readback"]
+    rows = []
+    for r in runs:
+        later = r.frames[1:] or r.frames
+        mean = {k: float(np.mean([getattr(f, k) for f in later])) if later else 0.0
+                for k in ("total", "api", "build", "upload", "render", "readback")}
+        rows.append([r.name, str(r.triangles), _ms(r.init),
+                     _ms(r.frames[0].total) if r.frames else "-",
+                     *(_ms(mean[k]) for k in ("total", "api", "build", "upload", "render",
+                                              "readback"))])
+    widths = [max(len(row[i]) for row in [head] + rows) for i in range(len(head))]
+
+    def fmt(row):
+        cells = [c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(row, widths))]
+        return "| " + " | ".join(cells) + " |"
+
+    sep = "|" + "|".join(("-" * (w + 1) + ":") if i else ("-" * (w + 2))
+                         for i, w in enumerate(widths)) + "|"
+    return "\n".join([fmt(head), sep] + [fmt(r) for r in rows])
+
+
+def main(argv: list[str] | None = None):
+    p = argparse.ArgumentParser(prog="python -m examples.demo", description=__doc__.splitlines()[0])
+    p.add_argument("--size", default="800x480", help="WIDTHxHEIGHT of every example (default 800x480)")
+    p.add_argument("--out", default="out", help="folder of the PNGs (default out/)")
+    p.add_argument("--device", default=None, help="device URL (default RC_DEVICE, else inproc://)")
+    p.add_argument("--only", nargs="+", metavar="NAME", help="run only these examples")
+    a = p.parse_args(argv)
+    try:
+        width, height = (int(v) for v in a.size.lower().split("x"))
+    except ValueError:
+        p.error(f"--size {a.size!r}: expected WIDTHxHEIGHT")
+    names = list(a.only) if a.only else list(EXAMPLES)
+    for n in names:
+        if n not in EXAMPLES:
+            p.error(f"unknown example {n!r}; the examples are: {', '.join(EXAMPLES)}")
+    device = a.device or os.environ.get("RC_DEVICE") or "inproc://"
+    print(f"rendering {len(names)} examples of the Programming Guide, 3 frames each at "
+          f"{width}x{height} on {device} into {a.out}/")
+    t0 = time.perf_counter()
+    bar = Progress(3 * len(names))
+    runs, first = [], None
+    for name in names:
+        bar.show(name)
+        app = example_class(name)(width=width, height=height)
+        run = app.run(out_dir=a.out, device=a.device, progress=lambda f: bar.step(),
+                      log=lambda msg: print(msg, file=sys.stderr))
+        runs.append(run)
+        if first is None and run.frames:
+            first = run.init + run.frames[0].total
+    bar.close()
+    sheet = contact_sheet([(r.name, r.frames[0].image) for r in runs if r.frames])
+    os.makedirs(a.out, exist_ok=True)
+    sheet_path = os.path.join(a.out, "contact_sheet.png")
+    sheet.save(sheet_path)
+    total = time.perf_counter() - t0
+    print()
+    print(table(runs))
+    print()
+    print(f"{sum(len(r.frames) for r in runs)} frames of {len(runs)} examples in {total:.1f} s; "
+          f"first frame {first:.1f} s (compiling or loading the numba kernels: the first "
+          f"example's on_initialize and frame 0)")
+    print(f"wrote {a.out}/<example>_<frame>.png and {sheet_path}")
+    return runs
 
 
 if __name__ == "__main__":
