@@ -10,9 +10,10 @@ kernels of the kd-tree builder and of the device).
 
 Columns (milliseconds): ``init`` = on_initialize (textures, the static scene's kd tree);
 ``frame 0`` = the first frame; the others are the mean over the later frames: ``frame``
-= on_draw + rcFinish + readback, ``api`` = the API's share (primitive assembly, state
-hand-over), then the driver's FrameTimes: ``build`` (dynamic kd tree and encoding),
-``upload`` (memory and registers), ``render`` (the device), ``readback``.
+= on_draw + rcFinish + rcReadPixels, ``api`` = the API's share (on_draw's primitive
+assembly, rcFinish's state hand-over), then the driver's FrameTimes: ``build`` (dynamic
+kd tree and encoding), ``upload`` (memory and registers), ``render`` (the device),
+``readback`` (the framebuffer to the host), and ``rcReadPixels`` (the API's copy out).
 """
 from __future__ import annotations
 
@@ -97,16 +98,15 @@ def _ms(seconds: float) -> str:
 def table(runs) -> str:
     """The markdown table of the runs' triangles and times."""
     head = ["example", "triangles", "init", "frame 0", "frame", "api", "build", "upload",
-            "render", "readback"]
+            "render", "readback", "rcReadPixels"]
     rows = []
     for r in runs:
         later = r.frames[1:] or r.frames
-        mean = {k: float(np.mean([getattr(f, k) for f in later])) if later else 0.0
-                for k in ("total", "api", "build", "upload", "render", "readback")}
+        keys = ("total", "api", "build", "upload", "render", "readback", "pixels")
+        mean = {k: float(np.mean([getattr(f, k) for f in later])) if later else 0.0 for k in keys}
         rows.append([r.name, str(r.triangles), _ms(r.init),
                      _ms(r.frames[0].total) if r.frames else "-",
-                     *(_ms(mean[k]) for k in ("total", "api", "build", "upload", "render",
-                                              "readback"))])
+                     *(_ms(mean[k]) for k in keys)])
     widths = [max(len(row[i]) for row in [head] + rows) for i in range(len(head))]
 
     def fmt(row):

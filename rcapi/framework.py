@@ -31,11 +31,12 @@ then reads the frame back (``rcReadPixels``), records its times and triangle cou
 * **Window**: ``window=True`` (``--window``) shows the frames in a tkinter window when tkinter
   imports and ``DISPLAY`` is set; otherwise the run says why and goes on headless. A window
   run without ``frames`` goes on until ``on_draw`` returns False or the window is closed.
-* **Times** (``FrameLog``): ``api`` = seconds in ``on_draw`` and in rcFinish outside the
-  driver (the API's primitive assembly to world space and its state hand-over); ``build``,
+* **Times** (``FrameLog``, seconds): ``api`` = ``on_draw`` and rcFinish outside the driver
+  (the API's primitive assembly to world space and its state hand-over); ``build``,
   ``upload``, ``render``, ``readback`` = the driver's ``FrameTimes`` of the frame (dynamic
   kd-tree build and encoding, memory and register writes, device render, framebuffer
-  read). ``RunLog.init`` holds ``on_initialize`` (texture uploads, the static tree build).
+  read); ``pixels`` = rcReadPixels; ``total`` = all of them (not the PNG write).
+  ``RunLog.init`` holds ``on_initialize`` (texture uploads, the static tree build).
 * An API error (``rcGetError() != RC_NO_ERROR``) after ``on_initialize`` or a frame stops
   the run with ``RCFrameworkError`` naming the error and its reason (``strict=False`` only
   prints it), so a port that makes a wrong call does not pass unnoticed.
@@ -75,6 +76,7 @@ class FrameLog:
     upload: float = 0.0
     render: float = 0.0
     readback: float = 0.0
+    pixels: float = 0.0
     path: str | None = None
     image: np.ndarray | None = field(default=None, repr=False)
 
@@ -109,7 +111,8 @@ class RunLog:
             lines.append(f"  frame {f.index}: {f.triangles} triangles, {f.total * 1e3:.1f} ms "
                          f"(api {f.api * 1e3:.1f}, build {f.build * 1e3:.1f}, upload "
                          f"{f.upload * 1e3:.1f}, render {f.render * 1e3:.1f}, readback "
-                         f"{f.readback * 1e3:.1f})" + (f" -> {f.path}" if f.path else ""))
+                         f"{f.readback * 1e3:.1f}, rcReadPixels {f.pixels * 1e3:.1f})"
+                         + (f" -> {f.path}" if f.path else ""))
         return "\n".join(lines)
 
 
@@ -316,7 +319,8 @@ class RCFramework:
                      len(rec.dynamic), build=times.build, upload=times.upload,
                      render=times.render, readback=times.readback)
         driver_part = f.build + f.upload + f.render + f.readback
-        f.api = (t1 - t0) + max(0.0, (t2 - t1) - driver_part) + (t3 - t2)
+        f.api = (t1 - t0) + max(0.0, (t2 - t1) - driver_part)
+        f.pixels = t3 - t2
         f.total = t3 - t0
         f.image = image
         if out_dir:

@@ -60,8 +60,8 @@ def test_test_mode_draws_three_frames_and_finishes_each(tmp_path):
         png = np.asarray(Image.open(f.path))
         np.testing.assert_array_equal(png, f.image)
         assert f.image.shape == (24, 32, 3)
-        assert min(f.total, f.api, f.build, f.upload, f.render, f.readback) >= 0
-        assert f.total >= f.build + f.upload + f.render + f.readback
+        parts = (f.api, f.build, f.upload, f.render, f.readback, f.pixels)
+        assert min(parts) >= 0 and f.total == pytest.approx(sum(parts), rel=0.02, abs=1e-3)
     # the background is the clear colour, the triangle yellow-less white default material
     assert tuple(run.frames[0].image[0, 0]) == (128, 64, 0)
     assert not np.array_equal(run.frames[0].image, run.frames[1].image)  # sizes alternate
