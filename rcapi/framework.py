@@ -135,10 +135,11 @@ class _Window:
         self.root = tkinter.Tk()
         self.root.title(title)
         self.root.protocol("WM_DELETE_WINDOW", self._close)
-        self.label = tkinter.Label(self.root, width=width, height=height)
+        self._photo = tkinter.PhotoImage(width=width, height=height)  # blank until frame 0
+        self.label = tkinter.Label(self.root, image=self._photo)
         self.label.pack()
         self.closed = False
-        self._photo = None
+        self.pump()
 
     def _close(self) -> None:
         self.closed = True

@@ -141,3 +141,64 @@ def test_an_example_runs_as_a_module(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [
         f"guide_3_2_translate_{k}.png" for k in range(3)]
     assert "guide_3_2_translate: 'Programming Guide - Translate' 40x24" in out.stdout
+
+
+class FakeTk:
+    """Just enough of tkinter for the framework's window: it records what it is shown."""
+
+    class TclError(Exception):
+        pass
+
+    def __init__(self, close_after):
+        self.shown, self.close_after, self.module = [], close_after, self
+        fake = self
+
+        class Tk:
+            def __init__(self):
+                self.protocols = {}
+                fake.root = self
+
+            def title(self, t):
+                fake.title = t
+
+            def protocol(self, name, fn):
+                self.protocols[name] = fn
+
+            def update(self):
+                if len(fake.shown) >= fake.close_after:
+                    self.protocols["WM_DELETE_WINDOW"]()  # the user closes the window
+
+            def destroy(self):
+                fake.destroyed = True
+
+        class PhotoImage:
+            def __init__(self, width=None, height=None, data=None, format=None):
+                if data is not None:
+                    head, _, rest = data.partition(b"\n")
+                    w, h = (int(v) for v in head.split()[1:3])
+                    fake.shown.append(np.frombuffer(rest, np.uint8).reshape(h, w, 3))
+
+        class Label:
+            def __init__(self, root, image=None):
+                pass
+
+            def pack(self):
+                pass
+
+            def configure(self, image=None):
+                pass
+
+        self.Tk, self.PhotoImage, self.Label = Tk, PhotoImage, Label
+
+
+def test_window_shows_every_frame_and_runs_until_closed(monkeypatch):
+    fake = FakeTk(close_after=5)
+    monkeypatch.setitem(sys.modules, "tkinter", fake)
+    monkeypatch.setenv("DISPLAY", ":99")
+    assert window_unavailable() is None
+    app = Counting()
+    run = app.run(out_dir=None, window=True)  # no frame count: until the window is closed
+    assert len(run.frames) == 5 and not any(app.modes)  # a window run is not the test mode
+    assert fake.title == "counting" and fake.destroyed
+    for f, shown in zip(run.frames, fake.shown):
+        np.testing.assert_array_equal(shown, f.image)
