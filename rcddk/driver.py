@@ -5,6 +5,14 @@ The order of the handshake follows HARDWARE.md section 3: geometry buffers, came
 register blocks with CONTROL last, which starts the frame; the driver polls CONTROL.end with
 a timeout and reads framebuffer_0 back. Static geometry is encoded and uploaded once; the
 dynamic part every frame, placed after it (HARDWARE.md 4.7).
+
+Precision variants (DESIGN.md 6, docs/precision.md): ``set_precision`` writes SIMX.variant on
+the device model. For the f32 and f64 variants the driver also writes the f32 extension
+records (float32 triangles, primitive infos, group boxes and the frame / light / material
+state block, rchal.spec.records ``*_F32``) next to the f24 ones and points SIMX at them; it
+keeps the triangles of the static scene, so a switch of variant re-sends what the new variant
+reads without the application uploading its scene again. A real board (SIMX.id absent) only
+ever gets f24 records and only the f24 variant.
 """
 from __future__ import annotations
 
@@ -14,11 +22,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rchal.hal import Hal
-from rchal.spec.records import FRAMEBUFFER_PACKING, GROUP_BOX, MATERIAL_COUNT
+from rchal.spec.records import (F32_STATE_BYTES, FRAMEBUFFER_PACKING, GROUP_BOX, MATERIAL_COUNT,
+                                PRIMITIVE_INFO_F32, TRIANGLE_F32)
 from rchal.spec.registers import AST, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION, REPORT, SIMX, \
-    SIMX_ERRORS, SIMX_ID
-from .encode import (f24_box_words, light_block, material_block, option_words, pixel_geometry,
-                     primitive_info_records, transmit_records, triangle_records)
+    SIMX_ERRORS, SIMX_ID, VARIANTS
+from .encode import (f24_box_words, f32_state_block, frame_values, group_records_f32, light_block,
+                     material_block, option_words, pixel_geometry, primitive_info_records,
+                     primitive_info_records_f32, transmit_records, triangle_records,
+                     triangle_records_f32)
 from .heap import DeviceHeap
 from .regions import Region
 from .scene import DEFAULT_LIGHT, Camera, Light, Material, Options, TriangleSet
@@ -27,6 +38,9 @@ from .kdtree import KdTree, build_kdtree
 FRAME_TIMEOUT = 30.0
 MAX_RESOLUTION = 2048
 MIN_DIST = 0x300000  # AST.min_dist as the vendor DDK writes it (2^-15)
+MIN_DIST_VALUE = 2.0 ** -15
+F32_VARIANTS = ("f32", "f64")
+"""Variants that read the f32 extension records."""
 
 
 class DeviceError(RuntimeError):
@@ -47,6 +61,14 @@ class _Encoded:
     prim_start: int
     node_start: int
     list_start: int
+    tris: TriangleSet | None = None
+    f32: tuple[np.ndarray, np.ndarray] | None = None
+
+    def f32_records(self) -> tuple[np.ndarray, np.ndarray]:
+        """(triangle_f32, primitive_info_f32) records, encoded on first use and kept."""
+        if self.f32 is None:
+            self.f32 = (triangle_records_f32(self.tris), primitive_info_records_f32(self.tris))
+        return self.f32
 
 
 @dataclass
@@ -63,7 +85,8 @@ class FrameTimes:
 class Driver:
     """Drives one device through a HAL: a driver developer's entry point."""
 
-    def __init__(self, hal: Hal, width: int = 800, height: int = 480) -> None:
+    def __init__(self, hal: Hal, width: int = 800, height: int = 480,
+                 precision: str | None = None) -> None:
         self.hal = hal
         self.heap = DeviceHeap(hal.mem_size())
         self.camera = Camera()
@@ -79,6 +102,60 @@ class Driver:
         self._fb: tuple[int, int] | None = None
         self.set_resolution(width, height)
         self._init_registers()
+        self.f32_regions: dict[str, Region] | None = None
+        self._static_gen = 0
+        self._f32_static_gen = -1
+        self.precision = self._device_precision()
+        wanted = precision or getattr(hal.transport, "precision", None)
+        if wanted:
+            self.set_precision(wanted)
+
+    # precision variants (DESIGN 6)
+    def _device_precision(self) -> str:
+        if not self.is_model:
+            return "f24"
+        code = int(self.hal.read_field(SIMX, "variant"))
+        return VARIANTS[code] if code < len(VARIANTS) else "f24"
+
+    @property
+    def uses_f32(self) -> bool:
+        """True when the device reads the f32 extension records (model, variant f32 or f64)."""
+        return self.is_model and self.precision in F32_VARIANTS
+
+    def set_precision(self, name: str) -> None:
+        """Select the device's precision variant: f24 (default), f24x, f32 or f64.
+
+        On the model this writes SIMX.variant (keeping force_full) and, for f32 / f64, sends
+        the f32 records of the static scene if the device does not have them yet. A real
+        board only computes in its own f24 arithmetic: anything but f24 is a ValueError.
+        """
+        if name not in VARIANTS:
+            raise ValueError(f"precision {name!r}: expected one of {', '.join(VARIANTS)}")
+        if not self.is_model:
+            if name != "f24":
+                raise ValueError(f"precision {name!r}: the device is a real board (SIMX.id does not "
+                                 f"answer), which only takes f24 records; precision variants are "
+                                 f"a feature of the device model")
+            self.precision = name
+            return
+        f = SIMX.field("variant")
+        addr = SIMX.addr("variant")
+        word = self.hal.read32(addr)
+        self.hal.write32(addr, (word & ~f.mask) | (VARIANTS.index(name) << f.lsb))
+        self.precision = name
+        if self.uses_f32 and self._static is not None and self._f32_static_gen != self._static_gen:
+            self._place([self._static], 0)
+            self._write_f32_encoded(self._static)
+            self._f32_static_gen = self._static_gen
+
+    def set_force_full(self, on: bool) -> None:
+        """SIMX.force_full (model only): the device runs its full pipeline on every frame."""
+        if not self.is_model:
+            raise ValueError("force_full is a device-model register (SIMX); this is a real board")
+        f = SIMX.field("force_full")
+        addr = SIMX.addr("force_full")
+        word = self.hal.read32(addr)
+        self.hal.write32(addr, (word & ~f.mask) | (int(bool(on)) << f.lsb))
 
     # configuration
     def set_resolution(self, width: int, height: int) -> None:
@@ -111,7 +188,9 @@ class Driver:
             self._static = None
             return
         tree = build_kdtree(tris.vertices, 0, 16, 0)
-        self._static = _Encoded(tree, triangle_records(tris), primitive_info_records(tris), 0, 0, 16)
+        self._static = _Encoded(tree, triangle_records(tris), primitive_info_records(tris), 0, 0, 16,
+                                tris)
+        self._static_gen += 1
         self.times.build = time.perf_counter() - t0
         self._upload_static()
 
@@ -124,7 +203,8 @@ class Driver:
             node0 = _round_up(s.node_start + len(s.tree.nodes), 8)
             list0 = _round_up(s.list_start + len(s.tree.lists), 16)
         tree = build_kdtree(tris.vertices, node0, list0, prim0)
-        return _Encoded(tree, triangle_records(tris), primitive_info_records(tris), prim0, node0, list0)
+        return _Encoded(tree, triangle_records(tris), primitive_info_records(tris), prim0, node0, list0,
+                        tris)
 
     # memory
     def _place(self, encs: list[_Encoded], n_groups: int) -> None:
@@ -137,6 +217,40 @@ class Driver:
         self.regions["primitive"].ensure(32 * (prims + n_groups + 1))
         self.regions["primitive_info"].ensure(64 * (prims + n_groups + 1))
         self.regions["transmit"].ensure(8 * MATERIAL_COUNT)
+        if self.uses_f32:
+            if self.f32_regions is None:
+                self.f32_regions = {name: Region(name, self.hal, self.heap) for name in
+                                    ("primitive_f32", "primitive_info_f32", "state_f32")}
+            r = self.f32_regions
+            r["primitive_f32"].ensure(TRIANGLE_F32.size * (prims + n_groups + 1))
+            r["primitive_info_f32"].ensure(PRIMITIVE_INFO_F32.size * (prims + n_groups + 1))
+            r["state_f32"].ensure(F32_STATE_BYTES)
+
+    def _write_f32_encoded(self, e: _Encoded) -> None:
+        prims, infos = e.f32_records()
+        self.f32_regions["primitive_f32"].write(TRIANGLE_F32.size * e.prim_start, prims)
+        self.f32_regions["primitive_info_f32"].write(PRIMITIVE_INFO_F32.size * e.prim_start, infos)
+
+    def _write_f32_frame(self, first: _Encoded | None, g0: int | None, s: _Encoded | None,
+                         dyn: _Encoded | None) -> None:
+        """The f32 state block, the group boxes' f32 slots and the SIMX pointers to them."""
+        r = self.f32_regions
+        if g0 is not None:
+            recs = group_records_f32(np.array([s.tree.box_min, dyn.tree.box_min]),
+                                     np.array([s.tree.box_max, dyn.tree.box_max]),
+                                     np.array([s.node_start, dyn.node_start]))
+            r["primitive_f32"].write(TRIANGLE_F32.size * g0, recs)
+        lo = first.tree.box_min if first is not None else np.zeros(3)
+        hi = first.tree.box_max if first is not None else np.zeros(3)
+        frame = frame_values(self.camera, self.options, self.width, self.height, lo, hi,
+                             MIN_DIST_VALUE)
+        r["state_f32"].write(0, f32_state_block(frame, self.lights or [DEFAULT_LIGHT], self.materials))
+        names = ("f32_enable", "f32_primitive", "f32_primitive_info", "f32_state")
+        assert [SIMX.field(n).word for n in names] == list(range(SIMX.field(names[0]).word,
+                                                                 SIMX.field(names[0]).word + 4))
+        self.hal.write_words(SIMX.addr(names[0]), np.array(
+            [1, r["primitive_f32"].addr, r["primitive_info_f32"].addr, r["state_f32"].addr],
+            dtype=np.uint32))
 
     def _write_encoded(self, e: _Encoded) -> None:
         r = self.regions
@@ -149,6 +263,9 @@ class Driver:
         t0 = time.perf_counter()
         self._place([self._static], 0)
         self._write_encoded(self._static)
+        if self.uses_f32:
+            self._write_f32_encoded(self._static)
+            self._f32_static_gen = self._static_gen
         self.static_uploads += 1
         self.times.upload = time.perf_counter() - t0
 
@@ -175,6 +292,10 @@ class Driver:
             self.regions["list"].write(0, np.array([g0, g0 + 1], dtype=np.uint32))
         self.regions["transmit"].write(0, transmit_records(self.materials))
         self._write_registers(s, dyn, groups)
+        if self.uses_f32:
+            if dyn is not None:
+                self._write_f32_encoded(dyn)
+            self._write_f32_frame(s if s is not None else dyn, groups[0] if groups else None, s, dyn)
         times.upload = time.perf_counter() - t1
         t2 = time.perf_counter()
         self.hal.write_block(CONTROL, self._control_words())

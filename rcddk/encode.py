@@ -3,6 +3,10 @@
 Triangles become Wald records (ALGORITHMS.md 3, computed in float64, stored as f24) and
 primitive info records; materials, lights and the camera become register blocks
 (HARDWARE.md 2). Every layout comes from ``rchal.spec``; nothing here spells a bit offset.
+
+The ``*_f32`` encoders write the simulator's f32 extension format (DESIGN.md 6, variants f32
+and f64): the same values from the same float64 computations, rounded once to float32
+instead of truncated to f24. The driver sends them only to the device model.
 """
 from __future__ import annotations
 
@@ -11,7 +15,11 @@ import math
 import numpy as np
 
 from rchal.spec.numformats import f16_encode_array, f24_decode_array, f24_encode_array
-from rchal.spec.records import PRIMITIVE_INFO, TRANSMIT, TRIANGLE
+from rchal.spec.records import (F32_STATE_BYTES, F32_STATE_FRAME, F32_STATE_LIGHTS,
+                                F32_STATE_MATERIALS, FRAME_F32, FRAME_F32_VALUES, GROUP_BOX_F32,
+                                LIGHT_F32, LIGHT_F32_VALUES, MATERIAL_COUNT, MATERIAL_F32,
+                                MATERIAL_F32_VALUES, PRIMITIVE_INFO, PRIMITIVE_INFO_F32, TRANSMIT,
+                                TRI_COEFFICIENTS, TRIANGLE, TRIANGLE_F32)
 from rchal.spec.registers import LIGHT, MATERIAL, OPTION
 from .scene import DIRECTIONAL, SPOT, Camera, Light, Material, TriangleSet
 
@@ -67,25 +75,50 @@ def wald_coefficients(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return coef, k.astype(np.uint32)
 
 
-def triangle_records(tris: TriangleSet) -> np.ndarray:
-    """(N, 8) uint32 triangle records."""
-    coef, k = wald_coefficients(tris.vertices)
-    names = ("bd", "cd", "bnu", "bnv", "cnu", "cnv", "nd", "nu", "nv")
+def _flag_values(tris: TriangleSet) -> dict[str, np.ndarray]:
     f = tris.flags
-    return TRIANGLE.pack(len(tris), **{nm: coef[:, i].astype(np.float32) for i, nm in enumerate(names)},
-                         mat_index=tris.material, axis=k,
-                         transmittance_shadow=f & 1, texture_only=(f >> 1) & 1,
-                         texture_alpha_shadow=(f >> 2) & 1)
+    return dict(mat_index=tris.material, transmittance_shadow=f & 1, texture_only=(f >> 1) & 1,
+                texture_alpha_shadow=(f >> 2) & 1)
+
+
+def triangle_records(tris: TriangleSet, record=TRIANGLE) -> np.ndarray:
+    """(N, 8) uint32 triangle records (``record=TRIANGLE_F32``: (N, 10), the f32 format)."""
+    coef, k = wald_coefficients(tris.vertices)
+    return record.pack(len(tris), **{nm: coef[:, i].astype(np.float32)
+                                     for i, nm in enumerate(TRI_COEFFICIENTS)},
+                       axis=k, **_flag_values(tris))
+
+
+def triangle_records_f32(tris: TriangleSet) -> np.ndarray:
+    """(N, 10) uint32 triangle_f32 records: the Wald coefficients as float32."""
+    return triangle_records(tris, TRIANGLE_F32)
+
+
+def _info_values(tris: TriangleSet) -> dict[str, np.ndarray]:
+    n, uv = tris.normals, tris.uvs
+    vals = {f"n{i}_{c}": n[:, i, j] for i in range(3) for j, c in enumerate("xyz")}
+    vals.update({f"{c}{i}": uv[:, i, j] for i in range(3) for j, c in enumerate("uv")})
+    vals["base_lod"] = tris.base_lod
+    return vals
 
 
 def primitive_info_records(tris: TriangleSet) -> np.ndarray:
     """(N, 16) uint32 primitive info records."""
-    n, uv, f = tris.normals, tris.uvs, tris.flags
-    vals = {f"n{i}_{c}": n[:, i, j] for i in range(3) for j, c in enumerate("xyz")}
-    vals.update({f"{c}{i}": uv[:, i, j] for i in range(3) for j, c in enumerate("uv")})
-    return PRIMITIVE_INFO.pack(len(tris), **vals, base_lod=tris.base_lod, mat_index=tris.material,
-                               transmittance_shadow=f & 1, texture_only=(f >> 1) & 1,
-                               texture_alpha_shadow=(f >> 2) & 1)
+    return PRIMITIVE_INFO.pack(len(tris), **_info_values(tris), **_flag_values(tris))
+
+
+def primitive_info_records_f32(tris: TriangleSet) -> np.ndarray:
+    """(N, 16) uint32 primitive_info_f32 records (normals, uv, LOD base as float32)."""
+    return PRIMITIVE_INFO_F32.pack(len(tris), **_info_values(tris))
+
+
+def group_records_f32(lo: np.ndarray, hi: np.ndarray, roots: np.ndarray) -> np.ndarray:
+    """(G, 10) uint32 group_box_f32 records of boxes lo/hi (G, 3) and root node indices."""
+    lo = np.asarray(lo, dtype=np.float32)
+    hi = np.asarray(hi, dtype=np.float32)
+    return GROUP_BOX_F32.pack(len(lo), min_x=lo[:, 0], min_y=lo[:, 1], min_z=lo[:, 2],
+                              max_x=hi[:, 0], max_y=hi[:, 1], max_z=hi[:, 2],
+                              root=np.asarray(roots, dtype=np.uint32))
 
 
 def transmit_values(m: Material) -> np.ndarray:
@@ -108,14 +141,19 @@ def transmit_records(materials: dict[int, Material]) -> np.ndarray:
     return TRANSMIT.pack(512, r=h[:, 0], g=h[:, 1], b=h[:, 2])
 
 
-def material_block(m: Material) -> np.ndarray:
+def material_values(m: Material) -> dict[str, float]:
+    """The f24 fields of a MATERIAL slot as floats (refraction_index is 1 / eta)."""
     eta = float(m.refraction_index)
     vals = {f"{p}_{c}": getattr(m, p)[i] for p in ("ambient", "diffuse", "specular")
             for i, c in enumerate("rgb")}
     vals.update(specular_level=m.specular_level, specular_exponent=m.shininess,
                 reflectance=m.reflectance, transmittance=m.transmittance,
                 refraction_index=0.0 if eta == 0 else 1.0 / eta)
-    words = MATERIAL.pack(vals)
+    return vals
+
+
+def material_block(m: Material) -> np.ndarray:
+    words = MATERIAL.pack(material_values(m))
     words[MATERIAL.field("texture_enable").word] = m.texture
     words[MATERIAL.field("normal_enable").word] = m.normal_map
     return words
@@ -126,6 +164,11 @@ def _cos_cone(deg: float) -> float:
 
 
 def light_block(light: Light) -> np.ndarray:
+    return LIGHT.pack(light_values(light))
+
+
+def light_values(light: Light) -> dict[str, float | int]:
+    """The fields of a LIGHT slot (floats for the f24 ones, ints for type and atten_enable)."""
     vals = {}
     for p in ("position", "direction"):
         vals.update({f"{p}_{c}": getattr(light, p)[i] for i, c in enumerate("xyz")})
@@ -147,7 +190,7 @@ def light_block(light: Light) -> np.ndarray:
         dirn = -d / ln if ln > 0 else np.zeros(3)
         vals.update({f"direction_{c}": dirn[i] for i, c in enumerate("xyz")})
         vals.update({f"position_{c}": d[i] / ln * 1e6 if ln > 0 else 0.0 for i, c in enumerate("xyz")})
-    return LIGHT.pack(vals)
+    return vals
 
 
 def camera_basis(cam: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -192,3 +235,44 @@ def option_words(cam: Camera, opts, light_count: int) -> np.ndarray:
                 ray_bounce=max(0, min(14, int(opts.ray_bounce))),
                 threshold_weight=opts.threshold_weight)
     return OPTION.pack(vals)
+
+
+def frame_values(cam: Camera, opts, width: int, height: int, box_min, box_max,
+                 min_dist: float) -> dict[str, float]:
+    """Every FRAME_F32 value: the f24 fields of OPTION, CONTROL and AST the driver writes."""
+    vals = {k: 0.0 for k in FRAME_F32_VALUES}
+    vals.update(camera_option_values(cam))
+    vals.update(pixel_geometry(cam, width, height))
+    bg = opts.background
+    vals.update(background_r=bg[0], background_g=bg[1], background_b=bg[2],
+                threshold_weight=opts.threshold_weight, min_dist=min_dist)
+    vals.update({f"min_{c}": float(box_min[i]) for i, c in enumerate("xyz")})
+    vals.update({f"max_{c}": float(box_max[i]) for i, c in enumerate("xyz")})
+    return vals
+
+
+def f32_state_block(frame: dict[str, float], lights: list[Light],
+                    materials: dict[int, Material]) -> np.ndarray:
+    """The f32 state block (F32_STATE_BYTES bytes as uint32 words): frame, lights, materials."""
+    out = np.zeros(F32_STATE_BYTES // 4, dtype=np.uint32)
+    f = FRAME_F32.pack(1, **{k: np.float32(frame[k]) for k in FRAME_F32_VALUES})
+    out[F32_STATE_FRAME // 4:F32_STATE_FRAME // 4 + FRAME_F32.dwords] = f[0]
+    if lights:
+        lv = [light_values(li) for li in lights[:8]]
+        rec = LIGHT_F32.pack(len(lv), **{k: np.array([v.get(k, 0.0) for v in lv], dtype=np.float32)
+                                         for k in LIGHT_F32_VALUES})
+        s = F32_STATE_LIGHTS // 4
+        out[s:s + rec.size] = rec.reshape(-1)
+    names = sorted(n for n in materials if 0 <= n < MATERIAL_COUNT)
+    if names:
+        rows = []
+        for n in names:
+            v = material_values(materials[n])
+            t = transmit_values(materials[n])
+            v.update(transmit_r=t[0], transmit_g=t[1], transmit_b=t[2])
+            rows.append(v)
+        rec = MATERIAL_F32.pack(len(rows), **{k: np.array([r[k] for r in rows], dtype=np.float32)
+                                              for k in MATERIAL_F32_VALUES})
+        mat = out[F32_STATE_MATERIALS // 4:].reshape(MATERIAL_COUNT, MATERIAL_F32.dwords)
+        mat[np.array(names)] = rec
+    return out
