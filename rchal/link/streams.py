@@ -61,8 +61,11 @@ class SerialStream(ByteStream):
                 return data
             if self._fd is None:
                 time.sleep(min(left, 0.001))
-            else:
+                continue
+            try:
                 select.select([self._fd], [], [], left)
+            except (OSError, ValueError) as e:  # closed by another thread while we waited
+                raise StreamClosed(f"serial port {self.port.name}: closed ({e})") from e
 
     def close(self) -> None:
         self.port.close()

@@ -48,6 +48,13 @@ def ball(n: int, r: float, c) -> np.ndarray:
                            np.stack([a, cc, d], -2).reshape(-1, 3, 3)]).astype(np.float32)
 
 
+LOADS = ((2048, 1024, 4, 0.0), (2048, 2048, 4, 0.0), (2048, 2048, 8, 0.5))
+"""(width, height, lights, reflectance) tried in turn until a frame renders for MIN_RENDER s,
+so the test keeps its meaning as the kernels get faster."""
+MIN_RENDER = 0.6
+MAX_SILENCE = 0.5
+
+
 def test_keepalives_flow_while_a_long_frame_renders() -> None:
     host_end, device_end = pipe_pair()
     server = LinkServer(Device(), device_end)
@@ -56,25 +63,31 @@ def test_keepalives_flow_while_a_long_frame_renders() -> None:
     thread.start()
     try:
         log = ArrivalLog(host_end)
-        client = LinkClient(log)
-        driver = Driver(Hal(client), 2048, 1024)
-        v = 2 * 0.1 * math.tan(math.radians(25))
-        driver.camera = Camera(eye=(0, 1, 4), center=(0, 0, 0), near=0.1, view_width=2 * v, view_height=v)
-        driver.set_material(1, Material(diffuse=(0.9, 0.3, 0.2), specular=(1, 1, 1), specular_level=1,
-                                        shininess=30))
-        driver.lights = [Light(type=POINT, position=(3 * math.cos(k), 3, 3 * math.sin(k)), ambient=(0.1,) * 3)
-                         for k in range(4)]
+        client = LinkClient(log, timeout=60.0)
         tris = np.concatenate([ball(40, 0.6, (x, 0, 0)) for x in (-1.2, 0, 1.2)])
-        driver.set_static(TriangleSet(tris, material=np.ones(len(tris), int)))
-        log.times.clear()
-        t0 = time.monotonic()
-        driver.render()
-        assert driver.times.render > 0.5, f"frame too short to tell ({driver.times.render:.2f} s)"
-        gaps = np.diff([t0] + log.times)
-        assert gaps.max() < 0.5, f"no byte from the device for {gaps.max():.2f} s during a " \
-                                 f"{driver.times.render:.2f} s render: keepalives starved"
-        assert client.stats["busy"] >= int(driver.times.render / 0.2) and client.stats["retries"] == 0
+        for width, height, lights, reflectance in LOADS:
+            driver = Driver(Hal(client), width, height)
+            v = 2 * 0.1 * math.tan(math.radians(25))
+            driver.camera = Camera(eye=(0, 1, 4), center=(0, 0, 0), near=0.1, view_width=v * width / height,
+                                   view_height=v)
+            driver.set_material(1, Material(diffuse=(0.9, 0.3, 0.2), specular=(1, 1, 1), specular_level=1,
+                                            shininess=30, reflectance=reflectance))
+            driver.lights = [Light(type=POINT, position=(3 * math.cos(k), 3, 3 * math.sin(k)),
+                                   ambient=(0.05,) * 3, diffuse=(0.2,) * 3) for k in range(lights)]
+            driver.set_static(TriangleSet(tris, material=np.ones(len(tris), int)))
+            busy = client.stats["busy"]
+            log.times.clear()
+            t0 = time.monotonic()
+            driver.render()
+            gaps = np.diff([t0] + log.times)
+            assert gaps.max() < MAX_SILENCE, f"no byte from the device for {gaps.max():.2f} s during a " \
+                                             f"{driver.times.render:.2f} s render: keepalives starved"
+            if driver.times.render >= MIN_RENDER:
+                break
+        assert driver.times.render >= MIN_RENDER, f"no load renders for {MIN_RENDER} s any more " \
+                                                  f"({driver.times.render:.2f} s): add a heavier one to LOADS"
+        assert client.stats["busy"] - busy >= int(driver.times.render / 0.2) and client.stats["retries"] == 0
         client.close()
     finally:
         stop.set()
-        thread.join(30)
+        thread.join(60)
