@@ -10,7 +10,10 @@
 
 Every link URL also takes the LinkClient's options: ``timeout=S`` (seconds one request may
 take, keepalives included), ``reply_timeout=S`` (per transmission), ``retries=N`` and
-``max_payload=N``. A malformed URL, an unknown scheme or an unknown option is a ValueError
+``max_payload=N``. Every URL takes ``precision=f24|f64|f24x|f32`` (DESIGN 6): it is kept on
+the transport as ``transport.precision`` (None when absent) and the driver writes it to the
+device's SIMX.variant, so it travels over any link; inproc:// also builds its device with
+it. A malformed URL, an unknown scheme or an unknown option is a ValueError
 that names the accepted forms.
 """
 from __future__ import annotations
@@ -18,6 +21,7 @@ from __future__ import annotations
 import os
 from urllib.parse import parse_qsl, urlsplit
 
+from .spec.registers import VARIANTS
 from .transport import Transport
 
 DEFAULT_URL = "inproc://"
@@ -35,7 +39,8 @@ SCHEME_OPTIONS = {"serial": {"baud": int}, "socket": {}, "usb": {}, "usbsim": {}
 
 def _forms() -> str:
     return "accepted forms: " + ", ".join(ACCEPTED_FORMS) + \
-        "; link URLs also take ?timeout=S&reply_timeout=S&retries=N&max_payload=N"
+        "; link URLs also take ?timeout=S&reply_timeout=S&retries=N&max_payload=N" \
+        "; every URL takes ?precision=f24|f64|f24x|f32"
 
 
 def device_url(url: str | None = None) -> str:
@@ -100,6 +105,16 @@ def open_transport(url: str | None = None) -> Transport:
     """Open the transport a URL names; unknown schemes name the accepted forms."""
     url = device_url(url)
     scheme, rest, options = split_url(url)
+    precision = options.get("precision") if scheme == "inproc" else options.pop("precision", None)
+    if precision is not None and precision not in VARIANTS:
+        raise ValueError(f"device URL {url!r}: precision={precision!r}, expected one of "
+                         f"{', '.join(VARIANTS)}; {_forms()}")
+    transport = _open(url, scheme, rest, options)
+    transport.precision = precision
+    return transport
+
+
+def _open(url: str, scheme: str, rest: str, options: dict[str, str]) -> Transport:
     if scheme == "inproc":
         from .transports.inproc import InprocTransport
         if rest:
