@@ -209,6 +209,9 @@ RC_VENDOR = 0x1F00
 RC_RENDERER = 0x1F01
 RC_VERSION = 0x1F02
 RC_EXTENSIONS = 0x1F03
+# Extension RC_SIMX_precision (this project, docs/api.md): rcGetString names the device
+# model's active precision variant ("f24", "f24x", "f32" or "f64")
+RC_PRECISION_SIMX = 0x1F10
 
 # Texture units
 RC_TEXTURE0 = 0x84C0

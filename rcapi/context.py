@@ -9,12 +9,18 @@ Its width and height are its surface, as an EGL surface is: the viewport starts 
 (0, 0, width, height). ``device`` is a device URL (else RC_DEVICE, else inproc://);
 ``render=False`` makes a context without a device: every call behaves the same, rcFinish
 records the frame (``last_frame``) but renders nothing (for tests of the geometry).
+``precision`` picks the device model's precision variant (DESIGN 6, docs/precision.md):
+the argument, else the URL's ``?precision=``, else ``RC_PRECISION``, else the device's own
+(f24 by default); ``set_precision`` switches it later without a new scene upload, and
+``rcGetString(RC_PRECISION_SIMX)`` names the active one.
 """
 from __future__ import annotations
 
 import functools
+import os
 
 from rchal import open_hal
+from rchal.spec.registers import VARIANTS
 from rcddk.driver import Driver
 
 from .arrays import ArrayState
@@ -29,14 +35,18 @@ from .matrices import MatrixState
 from .options import OptionState
 from .textures import TextureState
 
+PRECISION_ENV = "RC_PRECISION"
+
 
 class Context:
     def __init__(self, width: int = 800, height: int = 480, device: str | None = None,
-                 render: bool = True) -> None:
+                 render: bool = True, precision: str | None = None) -> None:
         if not (isinstance(width, int) and isinstance(height, int)):
             raise TypeError(f"context size must be integers, not {width!r} x {height!r}")
         if not (1 <= width <= MAX_VIEWPORT and 1 <= height <= MAX_VIEWPORT):
             raise ValueError(f"context size {width}x{height}: 1..{MAX_VIEWPORT} each")
+        if precision is not None and precision not in VARIANTS:
+            raise ValueError(f"precision {precision!r}: expected one of {', '.join(VARIANTS)}")
         self.width, self.height = width, height
         self.errors = ErrorSlot()
         self.matrices = MatrixState()
@@ -48,7 +58,20 @@ class Context:
         self.lights = LightTable()
         self.options = OptionState()
         self.frame = FrameState()
-        self.driver = Driver(open_hal(device), width, height) if render else None
+        self.driver = None
+        self._precision = precision or os.environ.get(PRECISION_ENV) or None
+        if render:
+            hal = open_hal(device)
+            wanted = precision or getattr(hal.transport, "precision", None) \
+                or os.environ.get(PRECISION_ENV) or None
+            if wanted is not None and wanted not in VARIANTS:
+                hal.close()
+                raise ValueError(f"{PRECISION_ENV}={wanted!r}: expected one of {', '.join(VARIANTS)}")
+            try:
+                self.driver = Driver(hal, width, height, precision=wanted)
+            except ValueError:
+                hal.close()
+                raise
         self.sync = DeviceSync(self.driver)
         self.framebuffer = None
         self.last_frame = None
@@ -71,6 +94,21 @@ class Context:
     def __exit__(self, *exc) -> None:
         make_current(self._previous.pop() if self._previous else None)
         self.close()
+
+    @property
+    def precision(self) -> str:
+        """The active precision variant (the device's; without a device, the one asked for)."""
+        if self.driver is not None:
+            return self.driver.precision
+        return self._precision or VARIANTS[0]
+
+    def set_precision(self, name: str) -> None:
+        """Switch the device's precision variant; the scene stays on the device (DESIGN 6)."""
+        if name not in VARIANTS:
+            raise ValueError(f"precision {name!r}: expected one of {', '.join(VARIANTS)}")
+        if self.driver is not None:
+            self.driver.set_precision(name)
+        self._precision = name
 
     def close(self) -> None:
         """Release the device link (the context stays usable without rendering)."""

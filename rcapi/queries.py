@@ -13,7 +13,7 @@ import numpy as np
 
 from . import args, constants as C
 from .arrays import KINDS
-from .constants import (RC_EXTENSIONS, RC_RENDERER, RC_VENDOR, RC_VERSION)
+from .constants import (RC_EXTENSIONS, RC_PRECISION_SIMX, RC_RENDERER, RC_VENDOR, RC_VERSION)
 from .entry import api
 from .errors import invalid_enum
 from .matrices import MAX_STACK_DEPTH, PALETTE_SIZE, to_gl
@@ -21,6 +21,9 @@ from .options import cap_state
 
 STRINGS = {RC_VENDOR: "Siliconarts Inc.", RC_RENDERER: "RayCore", RC_VERSION: "RayCore API 1.0",
            RC_EXTENSIONS: ""}
+PRECISION_EXTENSION = "RC_SIMX_precision"
+"""Listed in RC_EXTENSIONS unless the device is a real board: rcGetString(RC_PRECISION_SIMX)
+then names the active precision variant of the device model."""
 
 CONSTANT_INTS = {
     C.RC_MAX_LIGHTS: (8,), C.RC_MAX_MODELVIEW_STACK_DEPTH: (MAX_STACK_DEPTH,),
@@ -187,6 +190,11 @@ def rcGetError(ctx) -> int:
 @api
 def rcGetString(ctx, name) -> str | None:
     name = args.enum(name, "name")
+    board = ctx.driver is not None and not ctx.driver.is_model
+    if name == RC_PRECISION_SIMX and not board:
+        return ctx.precision
+    if name == RC_EXTENSIONS and not board:
+        return " ".join(e for e in (STRINGS[RC_EXTENSIONS], PRECISION_EXTENSION) if e)
     if name not in STRINGS:
         raise invalid_enum(f"string name {name:#x}")
     return STRINGS[name]

@@ -66,7 +66,7 @@ def test_strings(ctx):
     assert rcGetString(RC_VENDOR) == "Siliconarts Inc."
     assert rcGetString(RC_RENDERER) == "RayCore"
     assert rcGetString(RC_VERSION) == "RayCore API 1.0"
-    assert rcGetString(RC_EXTENSIONS) == ""
+    assert rcGetString(RC_EXTENSIONS) == "RC_SIMX_precision"  # docs/precision.md
     assert rcGetString(0x1234) is None
     assert rcGetError() == RC_INVALID_ENUM
 
