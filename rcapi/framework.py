@@ -280,7 +280,7 @@ class RCFramework:
                 while ok is not False and (limit is None or self.frame_index < limit):
                     if win is not None and win.closed:
                         break
-                    f = self._frame(ctx, out_dir, keep_images or win is not None)
+                    f = self._frame(ctx, out_dir)
                     if f is None:
                         break
                     self._check_errors(f"frame {f.index}", strict, say)
@@ -303,7 +303,7 @@ class RCFramework:
         run.total = time.perf_counter() - t_run
         return run
 
-    def _frame(self, ctx: Context, out_dir: str | None, keep: bool) -> FrameLog | None:
+    def _frame(self, ctx: Context, out_dir: str | None) -> FrameLog | None:
         t0 = time.perf_counter()
         if self.on_draw() is False:
             return None
