@@ -21,11 +21,11 @@ compiled once per dtype of the arrays passed in (float32 for f24, float64 for f6
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, set_parallel_chunksize
 
 from .units.jit import helper, kernel
 
-from .units.framebuffer import pack
+from .units.framebuffer import to_byte
 from .units.hitpoint import hit_position, mapped_normal, surface
 from .units.raygen import primary_direction, reciprocal
 from .units.secondary import RAY_STACK, SF_COLS, SI_COLS, SI_DEPTH, SI_EXCLUDE, SI_KIND, S_D, \
@@ -34,10 +34,13 @@ from .units.shading import L_TYPE, M_AMB, M_DIFF, M_REFL, M_RIDX, M_SPEC, M_TRAN
     TYPE_DIRECTIONAL, TYPE_SPOT, distance_attenuation, light_terms, light_vector, spot_factor
 from .units.shadow import FLAG_TEXTURE_ONLY, transmittance
 from .units.texture import SLOT_DIFFUSE, SLOT_NORMAL, TT_ENABLE, bilinear, nearest, select_level
-from .units.traversal import G_INFO_LOD, G_INFO_N, G_INFO_UV, G_TRI_FLAGS, G_TRI_MAT, STACK, \
-    closest_hit
+from .units.traversal import G_GROUPS, G_INFO_LOD, G_INFO_N, G_INFO_UV, G_LEAF_F, G_LEAF_I, \
+    G_NODES_F, G_NODES_I, G_TRI_FLAGS, G_TRI_MAT, STACK, box_interval, closest_hit
 
 TILE = 16
+TILE_CHUNK = 4
+"""Tiles a thread takes at a time (dynamic scheduling: a core shared with another process
+must not hold up the frame with a fixed half of the tiles)."""
 T_MAX = 3.689e19
 MAX_RAYS = 256
 
@@ -234,91 +237,126 @@ def _load(v, row_o, row_d, row_w):
 
 
 @kernel
-def trace_pixel(x, y, cam, fp, ip, geo, shade, v, texel, stk_n, stk_t0, stk_t1, sf, si, counters):
-    """Colour of pixel (x, y) into v[V_COL]; returns the first error code (0 none)."""
+def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk_t1, sf, si,
+               counters):
+    """Trace the pixels of tile (tx, ty) into ``fb``; one call per tile, a loop per pixel."""
     ft = cam.dtype.type
-    o, d, inv, w, col = v[V_O], v[V_D], v[V_INV], v[V_W], v[V_COL]
-    for c in range(3):
-        col[c] = ft(0.0)
-        w[c] = ft(1.0)
-        o[c] = cam[c]
-    primary_direction(cam, x, y, d)
-    depth = 0
-    path = ft(0.0)
-    exclude = -1
-    kind = KIND_PRIMARY
-    sp = 0
-    tmin = fp[FP_TMIN]
-    tmax = ft(T_MAX)
-    err = 0
-    for _ray in range(MAX_RAYS):
-        counters[C_RAY + kind] += 1
-        reciprocal(d, inv)
-        prim, t, b, g, e = closest_hit(o, d, inv, tmin, tmax, exclude, geo, ip[IP_WATCHDOG],
-                                       stk_n, stk_t0, stk_t1, counters)
-        if e and not err:
-            err = e
-        spawned = False
-        if prim < 0:
-            for c in range(3):
-                if kind == KIND_PRIMARY:
-                    col[c] = fp[FP_BG + c]
-                else:
-                    col[c] = min(col[c] + w[c] * fp[FP_BG + c], ft(1.0))
-        else:
-            path = path + t
-            has_refl, has_refr, rkind, e = shade_hit(prim, t, b, g, w, depth, path, kind, cam, fp,
-                                                     ip, geo, shade, v, texel, stk_n, stk_t0,
-                                                     stk_t1, counters)
-            if e and not err:
-                err = e
-            if has_refl or has_refr:
-                spawned = True
-                depth += 1
-                exclude = prim
-                if has_refl and has_refr:
-                    if max3(v[V_TW]) > max3(v[V_RW]):
-                        sp = push(sf, si, sp, v[V_TO], v[V_TD], v[V_TW], path, depth, prim, rkind)
-                        _load(v, V_RO, V_RD, V_RW)
-                        kind = KIND_REFLECTION
-                    else:
-                        sp = push(sf, si, sp, v[V_RO], v[V_RD], v[V_RW], path, depth, prim,
-                                  KIND_REFLECTION)
-                        _load(v, V_TO, V_TD, V_TW)
-                        kind = rkind
-                elif has_refl:
-                    _load(v, V_RO, V_RD, V_RW)
-                    kind = KIND_REFLECTION
-                else:
-                    _load(v, V_TO, V_TD, V_TW)
-                    kind = rkind
-        if not spawned:
-            if sp == 0:
-                break
-            sp -= 1
-            for i in range(3):
-                o[i] = sf[sp, S_O + i]
-                d[i] = sf[sp, S_D + i]
-                w[i] = sf[sp, S_W + i]
-            path = sf[sp, S_T]
-            depth = si[sp, SI_DEPTH]
-            exclude = si[sp, SI_EXCLUDE]
-            kind = si[sp, SI_KIND]
-    return err
-
-
-@njit(cache=True, parallel=True)
-def render_frame(cam, fp, ip, geo, shade, fb, tile_counters):
-    """Render into ``fb`` (uint32 words of the framebuffer, row stride ip[IP_STRIDE])."""
+    groups, node_f, node_i, leaf_f, leaf_i = geo[G_GROUPS], geo[G_NODES_F], geo[G_NODES_I], \
+        geo[G_LEAF_F], geo[G_LEAF_I]
     width = ip[IP_W]
     height = ip[IP_H]
     stride = ip[IP_STRIDE]
-    shifts = ip[IP_SHIFTS:IP_SHIFTS + 3].astype(np.uint32)
+    watchdog = ip[IP_WATCHDOG]
+    s0 = np.uint32(ip[IP_SHIFTS])
+    s1 = np.uint32(ip[IP_SHIFTS + 1])
+    s2 = np.uint32(ip[IP_SHIFTS + 2])
+    tmin = fp[FP_TMIN]
+    tmax = ft(T_MAX)
+    o, d, w, col = v[V_O], v[V_D], v[V_W], v[V_COL]
+    for yy in range(TILE):
+        y = ty * TILE + yy
+        if y >= height:
+            break
+        for xx in range(TILE):
+            x = tx * TILE + xx
+            if x >= width:
+                break
+            counters[C_PIXELS] += 1
+            # the ray state machine of one pixel
+            for c in range(3):
+                col[c] = ft(0.0)
+                w[c] = ft(1.0)
+                o[c] = cam[c]
+            primary_direction(cam, x, y, d)
+            depth = 0
+            path = ft(0.0)
+            exclude = -1
+            kind = KIND_PRIMARY
+            sp = 0
+            err = 0
+            for _ray in range(MAX_RAYS):
+                counters[C_RAY + kind] += 1
+                reciprocal(d, v[V_INV])
+                # the group boxes first, here: a ray that misses them all (most of a frame's
+                # background) is a miss without the call (closest_hit would find the same)
+                boxed = False
+                for gi in range(groups.shape[0]):
+                    if box_interval(o, v[V_INV], groups, gi, tmin, tmax)[2]:
+                        boxed = True
+                        break
+                prim = -1
+                t = b = g = ft(0.0)
+                if boxed:
+                    prim, t, b, g, e = closest_hit(v, tmin, tmax, exclude, groups, node_f, node_i,
+                                                   leaf_f, leaf_i, watchdog, stk_n, stk_t0,
+                                                   stk_t1, counters)
+                    if e and not err:
+                        err = e
+                spawned = False
+                if prim < 0:
+                    for c in range(3):
+                        if kind == KIND_PRIMARY:
+                            col[c] = fp[FP_BG + c]
+                        else:
+                            col[c] = min(col[c] + w[c] * fp[FP_BG + c], ft(1.0))
+                else:
+                    path = path + t
+                    has_refl, has_refr, rkind, e = shade_hit(prim, t, b, g, w, depth, path, kind,
+                                                             cam, fp, ip, geo, shade, v, texel,
+                                                             stk_n, stk_t0, stk_t1, counters)
+                    if e and not err:
+                        err = e
+                    if has_refl or has_refr:
+                        spawned = True
+                        depth += 1
+                        exclude = prim
+                        if has_refl and has_refr:
+                            if max3(v[V_TW]) > max3(v[V_RW]):
+                                sp = push(sf, si, sp, v[V_TO], v[V_TD], v[V_TW], path, depth, prim,
+                                          rkind)
+                                _load(v, V_RO, V_RD, V_RW)
+                                kind = KIND_REFLECTION
+                            else:
+                                sp = push(sf, si, sp, v[V_RO], v[V_RD], v[V_RW], path, depth, prim,
+                                          KIND_REFLECTION)
+                                _load(v, V_TO, V_TD, V_TW)
+                                kind = rkind
+                        elif has_refl:
+                            _load(v, V_RO, V_RD, V_RW)
+                            kind = KIND_REFLECTION
+                        else:
+                            _load(v, V_TO, V_TD, V_TW)
+                            kind = rkind
+                if not spawned:
+                    if sp == 0:
+                        break
+                    sp -= 1
+                    for i in range(3):
+                        o[i] = sf[sp, S_O + i]
+                        d[i] = sf[sp, S_D + i]
+                        w[i] = sf[sp, S_W + i]
+                    path = sf[sp, S_T]
+                    depth = si[sp, SI_DEPTH]
+                    exclude = si[sp, SI_EXCLUDE]
+                    kind = si[sp, SI_KIND]
+            if err and counters[C_ERR] == 0:
+                counters[C_ERR] = err
+                counters[C_ERR_ADDR] = y * width + x
+            if col[0] != col[0] or col[1] != col[1] or col[2] != col[2]:
+                counters[C_NAN] += 1
+            fb[y * stride + x] = (np.uint32(to_byte(col[0])) << s0) | \
+                (np.uint32(to_byte(col[1])) << s1) | (np.uint32(to_byte(col[2])) << s2)
+
+
+@njit(cache=True, parallel=True, nogil=True)
+def render_tiles(cam, fp, ip, geo, shade, fb, tile_counters):
+    """The parallel loop over the tiles; the GIL is released for the whole frame (a link
+    server keeps answering its keepalives meanwhile)."""
+    width = ip[IP_W]
+    height = ip[IP_H]
     tiles_x = (width + TILE - 1) // TILE
     tiles_y = (height + TILE - 1) // TILE
     for tile in prange(tiles_x * tiles_y):
-        tx = tile % tiles_x
-        ty = tile // tiles_x
         v = np.zeros((N_V, 3), dtype=cam.dtype)
         texel = np.zeros(4, dtype=np.int64)
         stk_n = np.empty(STACK, dtype=np.int64)
@@ -326,22 +364,18 @@ def render_frame(cam, fp, ip, geo, shade, fb, tile_counters):
         stk_t1 = np.empty(STACK, dtype=cam.dtype)
         sf = np.empty((RAY_STACK, SF_COLS), dtype=cam.dtype)
         si = np.empty((RAY_STACK, SI_COLS), dtype=np.int64)
-        counters = tile_counters[tile]
-        col = v[V_COL]
-        for yy in range(TILE):
-            y = ty * TILE + yy
-            if y >= height:
-                break
-            for xx in range(TILE):
-                x = tx * TILE + xx
-                if x >= width:
-                    break
-                counters[C_PIXELS] += 1
-                e = trace_pixel(x, y, cam, fp, ip, geo, shade, v, texel, stk_n, stk_t0, stk_t1,
-                                sf, si, counters)
-                if e and counters[C_ERR] == 0:
-                    counters[C_ERR] = e
-                    counters[C_ERR_ADDR] = y * width + x
-                if col[0] != col[0] or col[1] != col[1] or col[2] != col[2]:
-                    counters[C_NAN] += 1
-                fb[y * stride + x] = pack(col, shifts)
+        trace_tile(tile % tiles_x, tile // tiles_x, cam, fp, ip, geo, shade, fb, v, texel, stk_n,
+                   stk_t0, stk_t1, sf, si, tile_counters[tile])
+
+
+def render_frame(cam, fp, ip, geo, shade, fb, tile_counters) -> None:
+    """Render into ``fb`` (uint32 words of the framebuffer, row stride ip[IP_STRIDE]).
+
+    Runs render_tiles with dynamic scheduling, TILE_CHUNK tiles at a time (set from here:
+    inside a jitted function the setting would make it uncacheable).
+    """
+    chunk = set_parallel_chunksize(TILE_CHUNK)
+    try:
+        render_tiles(cam, fp, ip, geo, shade, fb, tile_counters)
+    finally:
+        set_parallel_chunksize(chunk)

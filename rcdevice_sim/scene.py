@@ -31,6 +31,7 @@ from rchal.spec.registers import AST, CONFIG, LIGHT, MATERIAL, SIMX_ERRORS
 from .memory import DeviceMemory
 from .regfile import RegisterFile
 from .units.shading import LIGHT_COLS, MAT_COLS
+from .units.traversal import LEAF_AXIS, LEAF_COLS, LEAF_PRIM
 
 ERR_MEMORY, ERR_NODE, ERR_LIST, ERR_PRIM, ERR_WATCHDOG, ERR_REGISTER, ERR_SATURATED = 1, 2, 3, 4, 5, 9, 10
 MAX_SCAN_STEPS = 1 << 24
@@ -153,8 +154,19 @@ class SceneArrays:
             node_i = node_f.view(itype)
             node_i[:, 1] = (self.node_index << 3) | self.node_axis
             tri = np.concatenate([self.tri, self.tri_axis[:, None].astype(np.float32)], axis=1)
+            # the records in leaf order (traversal.G_LEAF_F): a leaf's triangles are contiguous
+            # (list entries outside every leaf, such as the group entries, may name anything:
+            # the kernels never read them)
+            src = np.where(self.lists < self.tri.shape[0], self.lists, 0)
+            leaf_f = np.zeros((self.lists.size, LEAF_COLS), dtype=dtype)
+            leaf_i = leaf_f.view(itype)
+            if self.tri.shape[0]:
+                leaf_f[:, :9] = self.tri[src]
+                leaf_i[:, LEAF_AXIS] = self.tri_axis[src]
+            leaf_i[:, LEAF_PRIM] = self.lists
             t = (f(self.groups), node_f, node_i, self.lists.astype(np.int32), f(tri),
-                 self.tri_mat, self.tri_flags, f(self.info_n), f(self.info_uv), f(self.info_lod))
+                 self.tri_mat, self.tri_flags, f(self.info_n), f(self.info_uv), f(self.info_lod),
+                 leaf_f, leaf_i, node_f.reshape(-1), node_i.reshape(-1))
             self._typed[dtype] = t
         return t
 
@@ -164,17 +176,35 @@ class SceneDecoder:
 
     def __init__(self, mem: DeviceMemory) -> None:
         self.mem = mem
-        self._cache: dict[str, tuple[tuple, object]] = {}
+        self._cache: dict[str, tuple[tuple, np.ndarray, object]] = {}  # (key, raw bytes, value)
         self._last: tuple | None = None   # (key, extents, SceneArrays)
         self.scans = 0
 
-    def _cached(self, name: str, addr: int, nbytes: int, decode):
-        key = (addr, nbytes, self.mem.generation_of(addr, nbytes))
+    def _unchanged(self, name: str, addr: int, nbytes: int) -> bool:
+        """True when [addr, addr + nbytes) still holds the bytes region ``name`` came from.
+
+        The page generations are the quick test; when they moved, the bytes are compared
+        with the copy kept at decode time: a write elsewhere in a shared 64 KiB page (the
+        device's own framebuffer next to the node records, a host rewriting identical
+        records) must not cost a re-decode and a tree walk per frame.
+        """
         hit = self._cache.get(name)
-        if hit is not None and hit[0] == key:
-            return hit[1]
-        value = decode(np.array(self.mem.read(addr, nbytes)))
-        self._cache[name] = (key, value)
+        if hit is None or hit[0][:2] != (addr, nbytes):
+            return False
+        gen = self.mem.generation_of(addr, nbytes)
+        if hit[0][2] == gen:
+            return True
+        if np.array_equal(self.mem.read(addr, nbytes), hit[1]):
+            self._cache[name] = ((addr, nbytes, gen), hit[1], hit[2])
+            return True
+        return False
+
+    def _cached(self, name: str, addr: int, nbytes: int, decode):
+        if self._unchanged(name, addr, nbytes):
+            return self._cache[name][2]
+        raw = np.array(self.mem.read(addr, nbytes))
+        value = decode(raw.copy())
+        self._cache[name] = ((addr, nbytes, self.mem.generation_of(addr, nbytes)), raw, value)
         return value
 
     def _check(self, addr: int, nbytes: int, what: str) -> None:
@@ -213,8 +243,12 @@ class SceneDecoder:
         groups = self.groups(regs, cfg)
         key = (tuple(int(cfg[k]) for k in ("node", "list", "primitive", "primitive_info",
                                             "transmit")), groups.tobytes())
-        if self._last is not None and self._last[0] == key and self._gens(self._last[1]) == self._last[2]:
-            return self._last[3]
+        transmit = self._cached("transmit", cfg["transmit"], 8 * MATERIAL_COUNT, _decode_transmit)
+        if self._last is not None and self._last[0] == key and all(
+                self._unchanged(name, a, n) for name, (a, n) in zip(_WALKED, self._last[1])):
+            scene = self._last[2]
+            scene.transmit = transmit
+            return scene
         self.scans += 1
         out = np.array([-1, 0, -1, 0, 0, 0], dtype=np.int64)
         words = self.mem.words
@@ -229,23 +263,22 @@ class SceneDecoder:
         n_nodes, n_list, n_prim = int(out[0]) + 1, int(out[1]), int(out[2]) + 1
         self._check(cfg["primitive_info"], 64 * n_prim, "primitive info")
         extents = ((cfg["node"], 8 * n_nodes), (cfg["list"], 4 * n_list),
-                   (cfg["primitive"], 32 * n_prim), (cfg["primitive_info"], 64 * n_prim),
-                   (cfg["transmit"], 8 * MATERIAL_COUNT))
+                   (cfg["primitive"], 32 * n_prim), (cfg["primitive_info"], 64 * n_prim))
         nodes = self._cached("node", cfg["node"], 8 * n_nodes, _decode_nodes)
         lists = self._cached("list", cfg["list"], 4 * n_list,
                              lambda b: b.view(np.uint32).astype(np.int64))
         tris = self._cached("primitive", cfg["primitive"], 32 * n_prim, _decode_triangles)
         info = self._cached("primitive_info", cfg["primitive_info"], 64 * n_prim, _decode_info)
-        transmit = self._cached("transmit", cfg["transmit"], 8 * MATERIAL_COUNT, _decode_transmit)
         used = np.flatnonzero(prim_used[:n_prim])
         used_mats = _validate_used(used, tris, info)
         scene = SceneArrays(groups.astype(np.float32), *nodes, lists, *tris[:4], *info[:3],
                             used_materials=used_mats, transmit=transmit)
-        self._last = (key, extents, self._gens(extents), scene)
+        self._last = (key, extents, scene)
         return scene
 
-    def _gens(self, extents) -> tuple:
-        return tuple(self.mem.generation_of(a, n) if n else 0 for a, n in extents)
+
+_WALKED = ("node", "list", "primitive", "primitive_info")
+"""The regions the tree walk reads (cache names of SceneDecoder._cached, in extent order)."""
 
 
 def _validate_used(used: np.ndarray, tris, info) -> np.ndarray:

@@ -18,6 +18,13 @@ passes it). The hardware has no stack overflow check; the model drops the far ch
 reports error 6; a per-ray step limit (node steps plus triangle tests, SIMX.watchdog) ends a
 runaway ray with error 5. Every float is of the variant's type (the arrays' dtype): one
 source, two compiled specialisations (float32 for f24, float64 for f64).
+Speed (the arithmetic and the order of every decision are those of the helpers below, so the
+hits are bit for bit the same): closest_hit walks the tree with the node step written out
+in its loop, reads the triangle records in leaf order (``leaf``: the record of every list
+entry copied at decode time, so that a leaf's triangles are contiguous, with the projection
+axis and the primitive index as integer bits in the last two columns), and takes the ray as
+one (3, 3) array (origin, direction, reciprocal) and a handful of arrays rather than the
+scene tuple: every array argument of a numba call is a dozen machine words to pass.
 """
 from __future__ import annotations
 
@@ -36,11 +43,15 @@ C_NODES, C_TRIS = 0, 1
 
 # the scene tuple the kernels take (scene.SceneArrays.kernel_tuple)
 G_GROUPS, G_NODE_F, G_NODE_I, G_LISTS, G_TRI, G_TRI_MAT, G_TRI_FLAGS, G_INFO_N, G_INFO_UV, \
-    G_INFO_LOD = range(10)
+    G_INFO_LOD, G_LEAF_F, G_LEAF_I, G_NODES_F, G_NODES_I = range(14)
 """groups (G, 7) float: min, max, root; node_f (M, 2) float: split or count in column 0;
 node_i: the same memory as integers, column 1 = index << 3 | axis (one cache line per node);
-lists int32; tri (P, 10) float: bd cd bnu bnv cnu cnv nd nu nv and the projection axis."""
+lists int32; tri (P, 10) float: bd cd bnu bnv cnu cnv nd nu nv and the projection axis;
+leaf_f (L, 11) float: the tri record (columns 0..8) of list entry e, leaf_i the same memory
+as integers (int32 for float32, int64 for float64) with the axis in column 9 and the
+primitive index in column 10; nodes_f, nodes_i: node_f and node_i flattened (2M,)."""
 TRI_AXIS = 9
+LEAF_AXIS, LEAF_PRIM, LEAF_COLS = 9, 10, 11
 
 
 @helper
@@ -71,9 +82,9 @@ def wald_test(tri, p, o, d, tlo, thi):
     """
     ft = tri.dtype.type
     r = tri[np.uint64(p)]
-    k = np.uint64(r[TRI_AXIS])
-    u = k + np.uint64(1) if k < 2 else np.uint64(0)
-    v = k + np.uint64(2) if k < 1 else k - np.uint64(1)
+    k = np.uint64(np.int64(r[TRI_AXIS]))
+    u = k + np.uint64(1) if k < np.uint64(2) else np.uint64(0)
+    v = k + np.uint64(2) if k < np.uint64(1) else k - np.uint64(1)
     den = d[k] + r[7] * d[u] + r[8] * d[v]
     if den == 0:
         return ft(0.0), ft(0.0), ft(0.0), False
@@ -133,30 +144,38 @@ def node_step(node, meta, o, d, inv_d, t0, t1, t_hit, node_f, stack_node, stack_
 
 
 @kernel
-def closest_hit(o, d, inv_d, tmin, tmax, exclude, geo, watchdog, stack_node, stack_t0,
-                stack_t1, counters):
+def closest_hit(ray, tmin, tmax, exclude, groups, node_f, node_i, leaf_f, leaf_i, watchdog,
+                stack_node, stack_t0, stack_t1, counters):
     """Closest hit of a ray over every group: (prim, t, beta, gamma, error).
 
-    ``geo`` is the scene tuple (G_* above); ``exclude`` the primitive the ray starts from
+    ``ray`` rows 0, 1, 2: origin, unit direction, reciprocal direction; ``node_f`` and
+    ``node_i`` the node arrays of the scene tuple flattened (node n at 2n, 2n + 1: one
+    index computation and no row-length load per step), the others those of the scene tuple
+    (G_* above); ``exclude`` the primitive the ray starts from
     (-1 for primary rays). Node steps and triangle tests are added to ``counters``.
+    The node step is node_step's and the triangle test wald_test's, written out here.
     """
-    groups, node_f, node_i, lists, tri = geo[G_GROUPS], geo[G_NODE_F], geo[G_NODE_I], \
-        geo[G_LISTS], geo[G_TRI]
-    ft = tri.dtype.type
+    ft = leaf_f.dtype.type
+    tol = ft(ULP5)
+    eps = ft(BARY_EPS)
+    lim = ft(1.0) + eps
+    zero = ft(0.0)
     best_prim = -1
     best_t = ft(tmax)
-    best_b = ft(0.0)
-    best_g = ft(0.0)
+    best_b = zero
+    best_g = zero
     err = ERR_NONE
     steps = 0
     n_nodes = 0
     n_tris = 0
+    depth = np.uint64(stack_node.shape[0])
+    one_u = np.uint64(1)
     for g in range(groups.shape[0]):
-        t0, t1, hit = box_interval(o, inv_d, groups, g, tmin, best_t)
+        t0, t1, hit = box_interval(ray[0], ray[2], groups, g, tmin, best_t)
         if not hit:
             continue
-        node = np.int64(groups[g, 6])
-        sp = 0
+        node = np.uint64(np.int64(groups[g, 6]))
+        sp = np.uint64(0)
         while True:
             if best_prim >= 0 and best_t <= t0:
                 break
@@ -165,23 +184,64 @@ def closest_hit(o, d, inv_d, tmin, tmax, exclude, geo, watchdog, stack_node, sta
                 err = ERR_WATCHDOG
                 break
             n_nodes += 1
-            meta = np.int64(node_i[np.uint64(node), 1])
-            if meta & 7 < 3:
-                node, t1, sp, ovf = node_step(node, meta, o, d, inv_d, t0, t1, best_t, node_f,
-                                              stack_node, stack_t0, stack_t1, sp)
-                if ovf:
-                    err = ERR_STACK
+            n2 = node + node
+            meta = np.uint64(node_i[n2 + one_u])
+            axis = meta & np.uint64(7)
+            if axis < np.uint64(3):
+                # node_step (5.4)
+                s = node_f[n2]
+                oa = ray[0, axis]
+                tp = (s - oa) * ray[2, axis]
+                left = node + one_u
+                right = meta >> np.uint64(3)
+                to_left = oa < s or (oa == s and ray[1, axis] <= 0)
+                near = left if to_left else right
+                far = right if to_left else left
+                if tp > t1 + tol * abs(t1) or tp <= 0:
+                    node = near
+                elif tp < t0 - tol * abs(t0):
+                    node = far
+                else:
+                    if tp < best_t:
+                        if sp < depth:
+                            stack_node[sp] = np.int64(far)
+                            stack_t0[sp] = max(t0, tp)
+                            stack_t1[sp] = t1
+                            sp += one_u
+                        else:
+                            err = ERR_STACK
+                    node = near
+                    t1 = tp
                 continue
-            first = meta >> 3
-            count = np.int64(node_f[np.uint64(node), 0])
+            first = meta >> np.uint64(3)
+            count = np.int64(node_f[n2])
             steps += count
-            for e in range(first, first + count):
-                p = np.int64(lists[np.uint64(e)])
+            for e in range(first, first + np.uint64(count)):
+                p = np.int64(leaf_i[e, LEAF_PRIM])
                 if p == exclude:
                     continue
                 n_tris += 1
-                t, b, gm, ok = wald_test(tri, p, o, d, tmin, best_t)
-                if not ok:
+                # wald_test (5.8) on the leaf-order copy of the record
+                k = np.uint64(leaf_i[e, LEAF_AXIS])
+                u = k + one_u if k < np.uint64(2) else np.uint64(0)
+                v = k + np.uint64(2) if k < one_u else k - one_u
+                du = ray[1, u]
+                dv = ray[1, v]
+                nu = leaf_f[e, 7]
+                nv = leaf_f[e, 8]
+                den = ray[1, k] + nu * du + nv * dv
+                if den == 0:
+                    continue
+                ou = ray[0, u]
+                ov = ray[0, v]
+                t = (leaf_f[e, 6] - ray[0, k] - (nu * ou + nv * ov)) / den
+                if not (t >= tmin and t <= best_t):
+                    continue
+                hu = ou + t * du
+                hv = ov + t * dv
+                b = leaf_f[e, 0] + leaf_f[e, 2] * hu + leaf_f[e, 3] * hv
+                gm = leaf_f[e, 1] + leaf_f[e, 4] * hu + leaf_f[e, 5] * hv
+                if not (b >= -eps and gm >= -eps and b + gm <= lim):
                     continue
                 if t < best_t or (t == best_t and best_prim >= 0 and
                                   inside_score(b, gm) > inside_score(best_b, best_g)):
@@ -191,11 +251,10 @@ def closest_hit(o, d, inv_d, tmin, tmax, exclude, geo, watchdog, stack_node, sta
                     best_g = gm
             if sp == 0:
                 break
-            sp -= 1
-            i = np.uint64(sp)
-            node = stack_node[i]
-            t0 = stack_t0[i]
-            t1 = stack_t1[i]
+            sp -= one_u
+            node = np.uint64(stack_node[sp])
+            t0 = stack_t0[sp]
+            t1 = stack_t1[sp]
         if err == ERR_WATCHDOG:
             break
     counters[C_NODES] += n_nodes
