@@ -7,10 +7,12 @@ looks at (0, 0, -8), so the mirror shows the triangle's back from another angle.
 texture is the guide's ``triangle.bmp`` (here ``assets.checker_f``, uploaded with
 rcTextureAlpha(128) as in the guide). No light is set: the default light.
 
-The guide's materials come from rcGenMaterials(3) as copies of material 0 (specular 0) and
-set only RC_AMBIENT_AND_DIFFUSE and RC_REFLECTION; the hardware tints a reflection by the
-material's specular colour (ALGORITHMS.md 6.6), so with the guide's calls as they are the
-mirror reflects nothing. See REFLECTION_NOTE. Writes out/guide_6_5_reflection_<frame>.png.
+The guide treats RC_REFLECTION as an RGB reflectance; the real SDK reads one scalar and the
+hardware tints a reflection by the material's specular colour (ALGORITHMS.md 6.6). The
+guide's materials are copies of material 0, whose specular is (0, 0, 0), so with the
+guide's calls alone the mirror would reflect nothing. The port therefore gives the mirror
+the guide's reflectance colour as its specular colour (one added call, marked below); see
+REFLECTION_NOTE and docs/api.md. Writes out/guide_6_5_reflection_<frame>.png.
 
     python -m examples.guide_6_5_reflection [--size 800x480] [--frames N] [--out DIR] [--window]
 """
@@ -26,9 +28,10 @@ from .assets import bmp_rows, checker_f
 MATERIAL_FRAME, MATERIAL_MIRROR, MATERIAL_TRIANGLE = 0, 1, 2
 
 REFLECTION_NOTE = """\
-The mirror material is a copy of material 0, whose specular colour is (0, 0, 0) (rcColor4f
-(1, 1, 1, 1) at context creation zeroes it); RC_REFLECTION takes one scalar and the
-device's reflection weight is reflectance x specular_rgb, so it is 0."""
+Deviation from the guide's code: the mirror material is a copy of material 0, whose
+specular colour is (0, 0, 0) (rcColor4f(1, 1, 1, 1) at context creation zeroes it);
+RC_REFLECTION takes one scalar and the device's reflection weight is reflectance x
+specular_rgb, so the port sets RC_SPECULAR to the guide's RGB reflectance."""
 
 
 def DIBImageLoad(image: np.ndarray):  # noqa: N802 (the guide's name)
@@ -69,6 +72,7 @@ class Tutorial(RCFramework):
         rcDisable(RC_TEXTURE_2D)
         rcMaterialfv(RC_FRONT_AND_BACK, RC_AMBIENT_AND_DIFFUSE, color[MATERIAL_MIRROR])
         rcMaterialfv(RC_FRONT_AND_BACK, RC_REFLECTION, Reflectance)
+        rcMaterialfv(RC_FRONT_AND_BACK, RC_SPECULAR, Reflectance)  # added: REFLECTION_NOTE
         rcBindMaterial(self.g_MaterialArray[MATERIAL_TRIANGLE])
         rcDisable(RC_TEXTURE_2D)
         rcMaterialfv(RC_FRONT_AND_BACK, RC_AMBIENT_AND_DIFFUSE, color[MATERIAL_TRIANGLE])
