@@ -215,13 +215,12 @@ def rcReadPixels(ctx, x, y, width, height, format, type, pixels=None):
     img = ctx.framebuffer
     if img is not None and width and height:
         fh, fw = img.shape[:2]
-        rows_bottom = np.arange(y, y + height)[::-1]  # output row 0 = the top row of the region
-        src_rows = fh - 1 - rows_bottom
-        cols = np.arange(x, x + width)
-        rok = (src_rows >= 0) & (src_rows < fh)
-        cok = (cols >= 0) & (cols < fw)
-        sub = img[np.ix_(src_rows[rok], cols[cok])]
-        out[np.ix_(np.nonzero(rok)[0], np.nonzero(cok)[0], np.arange(3))] = sub
-        if comps == 4:
-            out[np.ix_(np.nonzero(rok)[0], np.nonzero(cok)[0], [3])] = 255
+        # output row i is window row y + height - 1 - i, i.e. image row fh - y - height + i
+        top = fh - y - height
+        r0, r1 = max(0, -top), min(height, fh - top)
+        c0, c1 = max(0, -x), min(width, fw - x)
+        if r0 < r1 and c0 < c1:
+            out[r0:r1, c0:c1, :3] = img[top + r0:top + r1, x + c0:x + c1]
+            if comps == 4:
+                out[r0:r1, c0:c1, 3] = 255
     return args.out(pixels, out.ravel()) if pixels is not None else out

@@ -17,7 +17,7 @@ ever gets f24 records and only the f24 variant.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -79,7 +79,6 @@ class FrameTimes:
     upload: float = 0.0
     render: float = 0.0
     readback: float = 0.0
-    extra: dict = field(default_factory=dict)
 
 
 class Driver:
@@ -98,6 +97,7 @@ class Driver:
                         ("node", "list", "primitive", "primitive_info", "transmit")}
         self.static_uploads = 0
         self.times = FrameTimes()
+        self.static_build_time = 0.0
         self.is_model = self.hal.read32(SIMX.offset()) == SIMX_ID
         self._fb: tuple[int, int] | None = None
         self.set_resolution(width, height)
@@ -191,7 +191,7 @@ class Driver:
         self._static = _Encoded(tree, triangle_records(tris), primitive_info_records(tris), 0, 0, 16,
                                 tris)
         self._static_gen += 1
-        self.times.build = time.perf_counter() - t0
+        self.static_build_time = time.perf_counter() - t0
         self._upload_static()
 
     def _encode_dynamic(self, tris: TriangleSet) -> _Encoded:
@@ -267,7 +267,6 @@ class Driver:
             self._write_f32_encoded(self._static)
             self._f32_static_gen = self._static_gen
         self.static_uploads += 1
-        self.times.upload = time.perf_counter() - t0
 
     # the frame
     def render(self, dynamic: TriangleSet | None = None, timeout: float = FRAME_TIMEOUT) -> np.ndarray:
@@ -305,8 +304,6 @@ class Driver:
         t3 = time.perf_counter()
         img = self.read_framebuffer()
         times.readback = time.perf_counter() - t3
-        if s is not None and self.times.build and self.static_uploads == 1:
-            times.extra["static_build"] = self.times.build
         self.times = times
         return img
 
