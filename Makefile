@@ -30,5 +30,9 @@ demo: $(STAMP)
 test: $(STAMP) $(ORACLE_STAMP)
 	$(PY) -m pytest
 
+# Regenerate the golden images of tests/golden/ (look at them before committing).
+golden: $(STAMP)
+	$(PY) -m examples.make_golden
+
 clean:
 	rm -rf $(VENV) .numba_cache out .pytest_cache .hypothesis
