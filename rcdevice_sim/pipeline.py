@@ -268,10 +268,12 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
                 w[c] = ft(1.0)
                 o[c] = cam[c]
             primary_direction(cam, x, y, d)
-            depth = 0
+            # typed int64 from the start: a literal first value (Literal[int](0)) would make
+            # numba compile closest_hit and shade_hit once more for it (~20 s of a cold start)
+            depth = np.int64(0)
             path = ft(0.0)
-            exclude = -1
-            kind = KIND_PRIMARY
+            exclude = np.int64(-1)
+            kind = np.int64(KIND_PRIMARY)
             sp = 0
             err = 0
             for _ray in range(MAX_RAYS):
