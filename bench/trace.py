@@ -8,10 +8,12 @@ only, lighting off (the default light, shadows off, no secondary rays). Measured
   thread and in 2 worker processes (embreex holds the GIL, so threads cannot run in
   parallel; each process builds its own scene, the timed section is the tracing only);
 * the device with 4 point lights and shadows on (4 shadow rays per hit);
-* first-frame compile time, cold (an empty NUMBA_CACHE_DIR in a temp dir, measured in a
-  subprocess) and cached (a second subprocess on the same cache).
-The kd tree comes from rcddk.kdtree.build_kdtree (the SAH builder) when importable, else
-from the single-leaf rcddk.tree.build_tree, and the table says which.
+* first-frame times of f24 and then f64, cold (an empty NUMBA_CACHE_DIR in a temp dir,
+  measured in a subprocess: mostly numba compiling the variant's kernels) and cached (a
+  second subprocess on the same cache), and the import + scene setup before them (the
+  kd-tree builder's own compile when cold).
+The kd tree is the driver's (rcddk.kdtree.build_kdtree, the SAH builder). Every rate is the
+best of several frames (the box may be shared: the load average is printed with the table).
 
     NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.trace [--quick]
 """
@@ -50,13 +52,7 @@ def make_driver(tris, precision="f24", lights=0):
     from rchal.transports.inproc import InprocTransport
     from rcdevice_sim.device import Device
     from rcddk.scene import Camera, Light, Material, TriangleSet
-    tree_name = "rcddk.tree.build_tree (single leaf)"
-    try:
-        from rcddk.kdtree import build_kdtree
-        drv.build_tree = build_kdtree
-        tree_name = "rcddk.kdtree.build_kdtree (SAH)"
-    except ImportError:
-        pass
+    tree_name = "rcddk.kdtree.build_kdtree (SAH)"
     dev = Device(memory_bytes=256 << 20, precision=precision)
     d = drv.Driver(Hal(InprocTransport(dev)), W, H)
     near = 0.1
@@ -72,13 +68,14 @@ def make_driver(tris, precision="f24", lights=0):
     return d, dev, tree_name
 
 
-def device_rate(d, frames=5):
+def device_rate(d, frames=9):
+    """(Mrays/s, s per frame) of the best of ``frames`` frames (after a warm-up frame)."""
     d.render()
     times = []
     for _ in range(frames):
         d.render()
         times.append(d.times.render)
-    t = float(np.median(times))
+    t = float(min(times))
     return W * H / t / 1e6, t
 
 
@@ -145,14 +142,18 @@ import sys, time
 sys.path.insert(0, {root!r})
 t0 = time.perf_counter()
 from bench.trace import sphere, make_driver
+from rchal.spec.registers import SIMX
 d, dev, _ = make_driver(sphere(2000), lights=1)
 d.options.ray_bounce = 2
 t1 = time.perf_counter(); d.render(); t2 = time.perf_counter()
-print(t2 - t1)
+d.hal.write32(SIMX.addr("variant"), 1)
+d.render(); t3 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2)
 """
 
 
 def compile_times():
+    """[(setup, f24 first frame, f64 first frame) cold, the same cached], in seconds."""
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     code = _COMPILE_SNIPPET.format(root=root)
     out = []
@@ -160,10 +161,10 @@ def compile_times():
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         for _ in range(2):
             r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                               timeout=900)
+                               timeout=1800)
             if r.returncode:
                 raise RuntimeError(r.stderr)
-            out.append(float(r.stdout.strip().splitlines()[-1]))
+            out.append(tuple(float(x) for x in r.stdout.strip().splitlines()[-1].split()))
     return out
 
 
@@ -181,7 +182,7 @@ def main(argv=None) -> None:
     f24, t24 = device_rate(d)
     hits_dev = (d.read_framebuffer().reshape(-1, 3).max(axis=1) > 0).mean()
     o, dirs = primary_rays(d)
-    emb1, emb2, ids = embree_rates(tris, o, dirs)
+    emb1, emb2, ids = embree_rates(tris, o, dirs, frames=5)
     from rchal.spec.registers import SIMX
     d.hal.write32(SIMX.addr("variant"), 1)
     f64, t64 = device_rate(d)
@@ -192,18 +193,23 @@ def main(argv=None) -> None:
     rows.append(("scene", f"{len(tris)} triangles, {W}x{H}, tree: {tree_name}"))
     rows.append(("hit fraction device / embree", f"{hits_dev:.4f} / {(ids >= 0).mean():.4f}"))
     rows.append(("device f24 primary", f"{f24:7.2f} Mrays/s  ({t24 * 1e3:.1f} ms/frame, "
-                                       f"{numba.get_num_threads()} threads)"))
+                                       f"{numba.get_num_threads()} threads, "
+                                       f"{numba.threading_layer()})"))
     rows.append(("device f64 primary", f"{f64:7.2f} Mrays/s  ({t64 * 1e3:.1f} ms/frame)"))
     rows.append(("embree 1 thread", f"{emb1:7.2f} Mrays/s"))
     rows.append(("embree 2 processes", f"{emb2:7.2f} Mrays/s"))
     rows.append(("ratio device f24 / embree 2", f"{f24 / emb2:7.2f}  (target >= 0.5)"))
+    rows.append(("ratio device f24 / embree 1", f"{f24 / emb1:7.2f}"))
     rays_l = sum(rep[f"ray_count_{k}"] for k in range(6))
     rows.append(("device f24, 4 shadowed lights", f"{W * H / tl / 1e6:7.2f} Mpixels/s, "
                                                   f"{rays_l / tl / 1e6:.2f} Mrays/s (incl. shadow rays)"))
     if not args.quick:
         cold, warm = compile_times()
-        rows.append(("first frame, cold cache", f"{cold:7.1f} s (compile of the f24 kernels)"))
-        rows.append(("first frame, cached", f"{warm:7.2f} s"))
+        for name, (setup, c24, c64) in (("cold cache", cold), ("cached", warm)):
+            rows.append((f"first frame, {name}", f"f24 {c24:6.2f} s, f64 {c64:6.2f} s "
+                                                 f"(import + setup before them {setup:.1f} s)"))
+    rows.append(("load average (1, 5, 15 min)", " ".join(f"{x:.2f}" for x in os.getloadavg())
+                 + f" on {os.cpu_count()} cpus"))
     width = max(len(r[0]) for r in rows)
     print(f"bench/trace.py  ({time.perf_counter() - t0:.0f} s)")
     for k, v in rows:

@@ -10,9 +10,11 @@ W * background (DESIGN 5, not the emulator's drop). Texture-only primitives (6.9
 [inferred]): pixel += W * (texel or diffuse), no light, shadow or secondary ray. Camera
 attenuation (6.11) on primary hits when OPTION.camera_atten is set.
 Does not model: super sampling, adaptive rendering, stereo, per-core scheduling.
-Choices: the screen is cut into 16x16 tiles processed in parallel (prange); each tile
-keeps its own counters and scratch arrays, so the parallel loop shares nothing but the
-framebuffer. (1 - max S) is clamped at 0 so that a strong highlight cannot make the
+Choices: the screen is cut into 16x16 tiles processed in parallel (prange, handed out
+TILE_CHUNK at a time, the GIL released); each tile keeps its own counters and scratch
+arrays, so the parallel loop shares nothing but the framebuffer; one kernel call per tile
+(trace_tile) runs the per-pixel state machine, and a ray that misses every group box (the
+test closest_hit starts with) is a miss without the traversal call. (1 - max S) is clamped at 0 so that a strong highlight cannot make the
 transmitted weight negative. A pixel traces at most MAX_RAYS rays (the stack and the depth
 limit already bound it; this is a belt). The first error of a tile and the pixel it came
 from are kept in the tile's counters. Every float is the variant's type: the kernels are
