@@ -74,10 +74,14 @@ def _normalise(v):
     return n
 
 
-@kernel
+@helper
 def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shade, v, texel,
               stk_n, stk_t0, stk_t1, counters):
     """Shade one hit into v[V_COL]; prepare its children.
+
+    Inlined into trace_tile (its only caller): as a call, its two scene tuples and a dozen
+    arrays were some 200 machine words to pass per hit (measured: 9% of a primary-ray
+    frame, 6% with four shadowed lights; the cold compile is the same).
 
     Returns (has reflection child, has refraction child, refraction child's kind, error).
     The children are in rows V_RO/V_RD/V_RW and V_TO/V_TD/V_TW.
