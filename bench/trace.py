@@ -16,6 +16,11 @@ The kd tree is the driver's (rcddk.kdtree.build_kdtree, the SAH builder). Every 
 best of several frames (the box may be shared: the load average is printed with the table).
 
     NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.trace [--quick]
+
+Measured (2 shared vCPUs, load 0.8-1.0): device f24 29-44 ms per frame over five runs
+(8.8-13.3 Mrays/s, ratio to Embree in 2 processes 0.40-0.51; 90-120 ms and 0.14-0.24 before
+the perf commits from 3a242fa on); one thread of the kernel alone 55 ms CPU (84 before); cold
+first frame f24 21-26 s, f64 17-22 s (47 s and 35 s before); cached 0.08 s.
 """
 from __future__ import annotations
 
