@@ -13,6 +13,7 @@ from . import args
 from .constants import (RC_ARRAY_BUFFER, RC_BUFFER_SIZE, RC_BUFFER_USAGE, RC_DYNAMIC_DRAW,
                         RC_ELEMENT_ARRAY_BUFFER, RC_STATIC_DRAW)
 from .entry import api
+from .names import lowest_free_names
 from .errors import invalid_enum, invalid_operation, invalid_value
 
 TARGETS = (RC_ARRAY_BUFFER, RC_ELEMENT_ARRAY_BUFFER)
@@ -60,12 +61,7 @@ class BufferState:
         return self.objects[name] if name else None
 
     def lowest_free(self, n: int) -> list[int]:
-        out, name = [], 1
-        while len(out) < n:
-            if name not in self.objects:
-                out.append(name)
-            name += 1
-        return out
+        return lowest_free_names(self.objects, n)
 
 
 def _target(target) -> int:

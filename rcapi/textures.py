@@ -22,6 +22,7 @@ from .constants import (RC_BYTE, RC_CLAMP_TO_EDGE, RC_GENERATE_MIPMAP, RC_LINEAR
                         RC_TEXTURE_MIN_FILTER, RC_TEXTURE_WRAP_S, RC_TEXTURE_WRAP_T,
                         RC_UNSIGNED_BYTE, RC_UNSIGNED_SHORT)
 from .entry import api
+from .names import lowest_free_names
 from .errors import invalid_enum, invalid_operation, invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 
@@ -61,12 +62,7 @@ class TextureState:
         self.current = t if t is not None else self.objects[0]
 
     def lowest_free(self, n: int) -> list[int]:
-        out, name = [], 1
-        while len(out) < n:
-            if name not in self.objects:
-                out.append(name)
-            name += 1
-        return out
+        return lowest_free_names(self.objects, n)
 
 
 def decode_pixels(raw: np.ndarray, width: int, height: int, fmt: int, type_: int,
