@@ -85,3 +85,50 @@ def test_a_transmissive_quad_tints_what_is_behind_it():
     # (1 - 0.5) * blue local + 0.5 * the white wall seen through the glass
     assert tuple(img[ly, lx]) == (128, 128, 255)
     assert tuple(img[ry, rx]) == (255, 255, 255)
+
+
+def test_phong_sphere_is_lit_where_its_normal_faces_the_light():
+    from examples.assets import sphere_mesh
+    v, n = sphere_mesh()
+    light = np.array([-5.0, 5.0, 8.0])
+    with Context(W, H):
+        camera()
+        rcClearColor(0, 0, 0, 1)
+        rcEnable(RC_LIGHTING)
+        rcEnable(RC_LIGHT0)
+        rcLightfv(RC_LIGHT0, RC_POSITION, [*light, 1])
+        rcLightfv(RC_LIGHT0, RC_AMBIENT, [0, 0, 0, 0])
+        rcLightfv(RC_LIGHT0, RC_DIFFUSE, [1, 1, 1, 0])
+        rcLightfv(RC_LIGHT0, RC_SPECULAR, [1, 1, 1, 0])
+        material(1, ambient=(0, 0, 0), diffuse=(0.5, 0.5, 0.5), specular=(0.4, 0.4, 0.4))
+        rcMaterialf(RC_FRONT_AND_BACK, RC_SPECULAR_LEVEL, 1.0)
+        rcMaterialf(RC_FRONT_AND_BACK, RC_SHININESS, 40.0)
+        rcBindMaterial(1)
+        rcEnableClientState(RC_VERTEX_ARRAY)
+        rcEnableClientState(RC_NORMAL_ARRAY)
+        rcVertexPointer(3, RC_FLOAT, 0, np.asarray(v, np.float32))
+        rcNormalPointer(RC_FLOAT, 0, np.asarray(n, np.float32))
+        rcDrawArrays(RC_TRIANGLES, 0, len(v))
+        img = render()
+    # the unit sphere at the origin: brightness follows n.l of the point each pixel sees
+    lum = img.sum(axis=2)
+    toward = light / np.linalg.norm(light)
+    lit = pixel_of(0.8 * toward + [0, 0, 0])            # on the side facing the light
+    dark = pixel_of(-0.8 * toward * [1, 1, -1])          # front side, facing away from it
+    assert lum[lit[1], lit[0]] > lum[dark[1], dark[0]] + 200
+    # the highlight: the brightest pixel is where 0.5 n.l + 0.4 n.l (r.v)^40 peaks on the
+    # sphere (DESIGN 5: specular carries an extra n.l), found here by brute force
+    g = np.random.default_rng(0).normal(size=(200000, 3))
+    p = g / np.linalg.norm(g, axis=1, keepdims=True)
+    p = p[p[:, 2] > 0]
+    lv = light - p
+    lv /= np.linalg.norm(lv, axis=1, keepdims=True)
+    ev = np.array([0, 0, 5.0]) - p
+    ev /= np.linalg.norm(ev, axis=1, keepdims=True)
+    ndl = np.clip((p * lv).sum(axis=1), 0, None)
+    r = 2 * ndl[:, None] * p - lv
+    rv = np.clip((r * ev).sum(axis=1), 0, None)
+    peak = p[np.argmax(0.5 * ndl + 0.4 * ndl * rv ** 40)]
+    hx, hy = pixel_of(peak)
+    by, bx = np.unravel_index(np.argmax(lum), lum.shape)
+    assert abs(bx - hx) <= 2 and abs(by - hy) <= 2, ((bx, by), (hx, hy))
