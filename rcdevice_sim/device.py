@@ -8,28 +8,50 @@ synchronously inside the write, as the vendor emulator does, so a host that poll
 A malformed image or register set ends the frame with SIMX.error_code (the first error
 since the host last cleared it) and end set; nothing raises into the host and nothing
 outside device memory is touched.
-Precision (DESIGN 6): SIMX.variant 0 f24 (the records' values, float32 arithmetic) and
-1 f64 (the same values, float64 arithmetic, the reference) run the same kernels compiled
-for two dtypes; 2 f24x and 3 f32 are not implemented yet and, like any other code, end the
-frame with error 9 (bad register value) at the variant register.
+Precision (DESIGN 6, docs/precision.md): SIMX.variant 0 f24 (the f24 records' values,
+float32 arithmetic), 1 f64 (float64 arithmetic on the f32 extension records), 2 f24x (the
+f24 values, every operation rounded to f24, run on float64 so that products and sums are
+exact before the rounding) and 3 f32 (float32 arithmetic on the f32 extension records) run
+one source of kernels, compiled per float type and per type of the f24x switch. f32 and f64
+read the values of the frame from the f32 records when SIMX.f32_enable is 1 (rcdevice_sim/
+f32records.py), else from the f24 ones; any other code ends the frame with error 9 (bad
+register value) at the variant register.
+Units (DESIGN 6): the frame runs only the units it uses -- the top level when there are
+several trees, the texture unit when a used material enables a texture (the kernel is then
+compiled with it; without, it is compiled out), shadow rays when OPTION.shadow is on and
+some light and some used material have a diffuse or specular term, secondary rays when
+ray_bounce > 0 and a used material reflects or transmits or a used texture has a
+transparent (alpha 0) texel -- and SIMX.units_used says which (bits SIMX_UNITS);
+SIMX.force_full runs every unit in the kernel with the texture unit. The image is the same
+either way; the counters of the units left out (shadow rays) differ.
 Does not model: interrupts (the DDK never enables them), sw_reset, cache_clear, multiple
-cores, the DMA engine, SIMX.force_full (every unit already runs when the frame needs it).
+cores, the DMA engine.
 """
 from __future__ import annotations
 
 import numpy as np
 
+import dataclasses
+
 from rchal.spec.records import FRAMEBUFFER_PACKING
-from rchal.spec.registers import AST, CONFIG, CONTROL, OPTION, REPORT, SIMX, VARIANTS, Block
+from rchal.spec.registers import (AST, CONFIG, CONTROL, OPTION, REPORT, SIMX, UNIT_SECONDARY,
+                                  UNIT_SHADOW, UNIT_TEXTURE, UNIT_TOP_LEVEL, VARIANTS, Block)
+from .f32records import F32Decoder
 from .memory import DEFAULT_SIZE, DeviceMemory
 from .pipeline import (C_ERR, C_ERR_ADDR, C_NAN, C_NODES, C_PIXELS, C_RAY, C_TEXELS, C_TRIS,
-                       FP_BG, FP_CA_END, FP_CA_START, FP_CA_W, FP_THRESHOLD, FP_TMIN, IP_BOUNCE,
+                       FP_BARY_ERR, FP_BG, FP_CA_END, FP_CA_START, FP_CA_W, FP_OFFSET, FP_THRESHOLD,
+                       FP_TMIN, IP_BOUNCE,
                        IP_CAM_ATTEN, IP_COLOR_SHADOW, IP_H, IP_LOD, IP_NORMAL_MAP, IP_SHADOW,
                        IP_SHIFTS, IP_STRIDE, IP_W, IP_WATCHDOG, N_COUNTERS, N_FP, N_IP, TILE,
-                       render_frame)
+                       IP_UNITS, ALL_UNITS, render_frame)
 from .regfile import RegisterFile
 from .scene import MalformedImage, SceneDecoder, decode_lights, decode_materials
 from .texcache import TextureCache
+from .units.f24x import FX_ON
+from .units.secondary import OFFSET_REL, OFFSET_REL_F32
+from .units.traversal import BARY_ERR_F24, BARY_ERR_F32
+from .units.shading import L_DIFF, L_SPEC, M_DIFF, M_LEVEL, M_REFL, M_SPEC, M_TRANS
+from .units.texture import SLOT_DIFFUSE, TT_ENABLE
 
 CONTROL_WORD = (CONTROL.base + CONTROL.field("start").offset) // 4
 START_BIT = 1 << CONTROL.field("start").lsb
@@ -38,8 +60,11 @@ DEFAULT_WATCHDOG = 1 << 20
 T_MIN_EMULATOR = 2.0 ** -26
 ERR_MEMORY, ERR_RESOLUTION, ERR_REGISTER, ERR_SATURATED = 1, 8, 9, 10
 U32_MAX = 0xFFFFFFFF
-VARIANT_DTYPES = {0: np.float32, 1: np.float64}
-"""Implemented SIMX.variant codes and the float type of their arithmetic."""
+VARIANT_MODES = {0: (np.float32, None, False),     # f24
+                 1: (np.float64, None, True),      # f64
+                 2: (np.float64, FX_ON, False),    # f24x
+                 3: (np.float32, None, True)}      # f32
+"""SIMX.variant -> (float type of the kernels, f24x switch, reads the f32 records)."""
 
 TICKS_PER_PIXEL, TICKS_PER_RAY, TICKS_PER_NODE, TICKS_PER_TRIANGLE, TICKS_PER_TEXEL = 4, 8, 1, 2, 1
 """Cost model of REPORT.tick_count (a monotone figure, not a cycle-exact count): 4 ticks per
@@ -59,6 +84,9 @@ class Device:
         self.regs = RegisterFile()
         self.mem = DeviceMemory(memory_bytes)
         self.decoder = SceneDecoder(self.mem)
+        self.f32 = F32Decoder(self.mem)
+        self._f32_scene: tuple | None = None
+        self._alpha0: tuple | None = None
         self.textures = TextureCache(self.mem)
         self.frames = 0
         if precision not in VARIANTS:
@@ -129,11 +157,11 @@ class Device:
     def _render(self) -> np.ndarray:
         regs = self.regs
         variant = int(regs.get(SIMX, "variant"))
-        if variant not in VARIANT_DTYPES:
+        if variant not in VARIANT_MODES:
             raise MalformedImage(ERR_REGISTER, SIMX.addr("variant"),
                                  f"variant {variant}: implemented are "
-                                 + ", ".join(f"{k} {VARIANTS[k]}" for k in VARIANT_DTYPES))
-        ft = VARIANT_DTYPES[variant]
+                                 + ", ".join(f"{k} {VARIANTS[k]}" for k in VARIANT_MODES))
+        ft, fx, reads_f32 = VARIANT_MODES[variant]
         ctl = CONTROL.unpack(regs.block_words(CONTROL))
         opt = OPTION.unpack(regs.block_words(OPTION))
         w, h, stride = int(ctl["width"]), int(ctl["height"]), int(ctl["fb_stride"])
@@ -161,18 +189,40 @@ class Device:
         fp[FP_TMIN] = min_dist if min_dist > 0 else T_MIN_EMULATOR
         fp[FP_CA_START], fp[FP_CA_END] = opt["camera_atten_start"], opt["camera_atten_end"]
         fp[FP_CA_W:FP_CA_W + 3] = [opt["camera_atten_w0"], opt["camera_atten_w1"], opt["camera_atten_w2"]]
+        transmit = scene.transmit
+        fp[FP_OFFSET], fp[FP_BARY_ERR] = OFFSET_REL, BARY_ERR_F24
+        if reads_f32 and regs.get(SIMX, "f32_enable"):
+            fp[FP_OFFSET], fp[FP_BARY_ERR] = OFFSET_REL_F32, BARY_ERR_F32
+            n_prim = scene.tri.shape[0]
+            vals = self.f32.decode(regs, n_prim, np.unique(scene.lists[scene.lists < n_prim]))
+            scene = self._with_f32(scene, vals)
+            materials = vals.materials
+            lights[:, :23] = vals.lights[:n_lights]
+            transmit = vals.transmit
+            fr = vals.frame
+            cam = vals.camera.astype(ft)
+            fp[FP_BG:FP_BG + 3] = [fr["background_r"], fr["background_g"], fr["background_b"]]
+            fp[FP_THRESHOLD] = fr["threshold_weight"]
+            fp[FP_TMIN] = fr["min_dist"] if fr["min_dist"] > 0 else T_MIN_EMULATOR
+            fp[FP_CA_START], fp[FP_CA_END] = fr["camera_atten_start"], fr["camera_atten_end"]
+            fp[FP_CA_W:FP_CA_W + 3] = [fr["camera_atten_w0"], fr["camera_atten_w1"], fr["camera_atten_w2"]]
+        units = ALL_UNITS if regs.get(SIMX, "force_full") else self._units(
+            scene, materials, lights, tex_table, tex_data, opt)
+        regs.set(SIMX, "units_used", units)
         ip = np.zeros(N_IP, dtype=np.int64)
+        ip[IP_UNITS] = units
         ip[IP_W], ip[IP_H], ip[IP_STRIDE] = w, h, stride
         ip[IP_SHADOW], ip[IP_COLOR_SHADOW] = opt["shadow"], opt["color_shadow"]
         ip[IP_LOD], ip[IP_NORMAL_MAP] = opt["lod"], opt["normal_map"]
         ip[IP_BOUNCE], ip[IP_CAM_ATTEN] = opt["ray_bounce"], opt["camera_atten"]
         ip[IP_WATCHDOG] = int(regs.get(SIMX, "watchdog")) or DEFAULT_WATCHDOG
         ip[IP_SHIFTS:IP_SHIFTS + 3] = FRAMEBUFFER_PACKING[int(opt["rgba_mode"])][:3]
-        shade = (materials.astype(ft), lights.astype(ft), scene.transmit.astype(ft), tex_table, tex_data)
+        shade = (materials.astype(ft), lights.astype(ft), transmit.astype(ft), tex_table, tex_data)
         tiles = ((w + TILE - 1) // TILE) * ((h + TILE - 1) // TILE)
         tile_counters = np.zeros((tiles, N_COUNTERS), dtype=np.int64)
         fb = self.mem.words[fb_addr // 4: fb_addr // 4 + fb_bytes // 4]
-        render_frame(cam, fp, ip, scene.kernel_tuple(ft), shade, fb, tile_counters)
+        render_frame(cam, fp, ip, scene.kernel_tuple(ft), shade, fb, tile_counters, fx,
+                     1 if units & UNIT_TEXTURE else None)
         self.mem.generation[fb_addr >> 16:((fb_addr + fb_bytes - 1) >> 16) + 1] += 1
         errs = np.flatnonzero(tile_counters[:, C_ERR])
         if errs.size:
@@ -181,3 +231,38 @@ class Device:
         if totals[C_NAN]:
             self._error(ERR_SATURATED, 0)
         return totals
+
+    def _with_f32(self, scene, vals):
+        """The frame's scene arrays with the f32 records' values (cached while both last)."""
+        key = (id(scene), id(vals.tri), id(vals.info_n), id(vals.info_uv), id(vals.transmit),
+               vals.groups.tobytes())
+        if self._f32_scene is not None and self._f32_scene[0] == key:
+            return self._f32_scene[1]
+        out = dataclasses.replace(scene, groups=vals.groups.astype(np.float32), tri=vals.tri,
+                                  info_n=vals.info_n, info_uv=vals.info_uv, info_lod=vals.info_lod,
+                                  transmit=vals.transmit, _typed={})
+        self._f32_scene = (key, out, scene, vals)   # keeps the keyed objects alive
+        return out
+
+    def _units(self, scene, materials, lights, tex_table, tex_data, opt) -> int:
+        """The SIMX_UNITS bits of the units the frame uses."""
+        used = scene.used_materials
+        mats = materials[used]
+        top = scene.groups.shape[0] > 1
+        texture = bool(used.size) and bool(tex_table[used, :, TT_ENABLE].any())
+        lit = bool((lights[:, L_DIFF:L_DIFF + 3] != 0).any() or (lights[:, L_SPEC:L_SPEC + 3] != 0).any())
+        shaded = texture or bool((mats[:, M_DIFF:M_DIFF + 3] != 0).any()) or bool(
+            ((mats[:, M_LEVEL] > 0)[:, None] & (mats[:, M_SPEC:M_SPEC + 3] != 0)).any())
+        shadow = bool(opt["shadow"]) and lit and shaded
+        secondary = int(opt["ray_bounce"]) > 0 and (
+            bool((mats[:, M_REFL] != 0).any() or (mats[:, M_TRANS] != 0).any())
+            or (bool(used.size) and bool(tex_table[used, SLOT_DIFFUSE, TT_ENABLE].any())
+                and self._has_alpha0(tex_data)))
+        return (UNIT_TOP_LEVEL * top | UNIT_TEXTURE * texture | UNIT_SHADOW * shadow
+                | UNIT_SECONDARY * secondary)
+
+    def _has_alpha0(self, tex_data) -> bool:
+        """Whether the frame's texel atlas holds a transparent texel (a pass-through ray)."""
+        if self._alpha0 is None or self._alpha0[0] is not tex_data:
+            self._alpha0 = (tex_data, bool((tex_data[:, 3] == 0).any()))
+        return self._alpha0[1]

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rchal.spec.records import (F32_STATE_BYTES, F32_STATE_FRAME, F32_STATE_LIGHTS,
-                                F32_STATE_MATERIALS, FRAME_F32, FRAME_F32_VALUES, GROUP_BOX_F32,
+                                F32_STATE_MATERIALS, FRAME_F32_VALUES, GROUP_BOX_F32,
                                 INFO_VALUES, LIGHT_COUNT, LIGHT_F32, MATERIAL_COUNT, MATERIAL_F32,
                                 PRIMITIVE_INFO_F32, TRI_COEFFICIENTS, TRIANGLE_F32)
 from rchal.spec.registers import AST, CONFIG, SIMX

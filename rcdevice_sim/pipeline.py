@@ -18,13 +18,26 @@ test closest_hit starts with) is a miss without the traversal call. (1 - max S) 
 transmitted weight negative. A pixel traces at most MAX_RAYS rays (the stack and the depth
 limit already bound it; this is a belt). The first error of a tile and the pixel it came
 from are kept in the tile's counters. Every float is the variant's type: the kernels are
-compiled once per dtype of the arrays passed in (float32 for f24, float64 for f64).
+compiled once per dtype of the arrays passed in (float32 for f24 and f32, float64 for f64
+and f24x) and per type of ``fx`` (units/f24x: None for the bare operations, FX_ON for the
+f24x variant, where every operation of the datapath is rounded to f24).
+Units (SIMX.units_used, DESIGN 6): ip[IP_UNITS] holds the SIMX_UNITS bits of the units the
+frame uses, chosen by the device from its registers and memory; a unit whose bit is clear
+is skipped (no shadow ray, no secondary-ray colours or children, only group 0 of the top
+level), and the texture unit is moreover compiled out: ``tex`` is a compile-time switch
+like ``fx`` (None: no texture unit in the kernel, 1: texture unit). Measured on the guide's
+simple examples at 800x480 (docs/precision.md): the texture unit's code alone costs 10-20%
+of a frame that never fetches a texel, the other units' skipped code is within the noise,
+so only the texture unit pays for the extra compiled kernel (about 15 s of a cold start
+each). The image is the same with every unit on (SIMX.force_full, ALL_UNITS, tex=1).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange, set_parallel_chunksize
 
+from rchal.spec.registers import UNIT_SECONDARY, UNIT_SHADOW, UNIT_TOP_LEVEL
+from .units.f24x import add, div, dot3, is_on, mul, sqrt, sub
 from .units.jit import helper, kernel
 
 from .units.framebuffer import to_byte
@@ -46,17 +59,23 @@ must not hold up the frame with a fixed half of the tiles)."""
 T_MAX = 3.689e19
 MAX_RAYS = 256
 
+ALL_UNITS = 15
+"""Every SIMX_UNITS bit: the full pipeline (SIMX.force_full)."""
+
 # counters per tile
 C_NODES, C_TRIS, C_TEXELS, C_RAY, C_PIXELS, C_ERR, C_ERR_ADDR, C_NAN = 0, 1, 2, 3, 9, 10, 11, 12
 N_COUNTERS = 13
 KIND_PRIMARY, KIND_SHADOW, KIND_REFLECTION, KIND_REFRACTION, KIND_TEXTURE_SHADOW, KIND_OTHER = range(6)
 
 # float frame parameters
-FP_BG, FP_THRESHOLD, FP_TMIN, FP_CA_START, FP_CA_END, FP_CA_W = 0, 3, 4, 5, 6, 7
-N_FP = 10
+FP_BG, FP_THRESHOLD, FP_TMIN, FP_CA_START, FP_CA_END, FP_CA_W, FP_OFFSET, FP_BARY_ERR = \
+    0, 3, 4, 5, 6, 7, 10, 11
+N_FP = 12
+"""FP_OFFSET: the secondary-ray origin offset (secondary.OFFSET_REL*), FP_BARY_ERR: the
+barycentric error bound (traversal.BARY_ERR_*), both set by the records' format."""
 # integer frame parameters
 IP_W, IP_H, IP_STRIDE, IP_SHADOW, IP_COLOR_SHADOW, IP_LOD, IP_NORMAL_MAP, IP_BOUNCE, \
-    IP_CAM_ATTEN, IP_WATCHDOG, IP_SHIFTS = range(11)
+    IP_CAM_ATTEN, IP_WATCHDOG, IP_UNITS, IP_SHIFTS = range(12)
 N_IP = IP_SHIFTS + 3
 
 # scratch vector rows
@@ -66,17 +85,17 @@ N_V = 24
 
 
 @helper
-def _normalise(v):
-    n = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+def _normalise(v, fx=None):
+    n = sqrt(dot3(v, v, fx), fx)
     if n > 0:
         for i in range(3):
-            v[i] = v[i] / n
+            v[i] = div(v[i], n, fx)
     return n
 
 
 @helper
 def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shade, v, texel,
-              stk_n, stk_t0, stk_t1, counters):
+              stk_n, stk_t0, stk_t1, counters, fx, tex):
     """Shade one hit into v[V_COL]; prepare its children.
 
     Inlined into trace_tile (its only caller): as a call, its two scene tuples and a dozen
@@ -87,6 +106,9 @@ def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shad
     The children are in rows V_RO/V_RD/V_RW and V_TO/V_TD/V_TW.
     """
     ft = cam.dtype.type
+    top = ip[IP_UNITS] & UNIT_TOP_LEVEL
+    shd = ip[IP_UNITS] & UNIT_SHADOW
+    sec = ip[IP_UNITS] & UNIT_SECONDARY
     tri_mat, tri_flags, info_n, info_uv, info_lod = geo[G_TRI_MAT], geo[G_TRI_FLAGS], geo[G_INFO_N], \
         geo[G_INFO_UV], geo[G_INFO_LOD]
     materials, lights, tex_table, tex_data = shade[0], shade[1], shade[3], shade[4]
@@ -95,19 +117,19 @@ def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shad
     one = ft(1.0)
     zero = ft(0.0)
     err = 0
-    hit_position(o, d, t, p)
+    hit_position(o, d, t, p, fx)
     mi = tri_mat[prim]
     mat = materials[mi]
-    flipped = surface(info_n, info_uv, prim, beta, gamma, d, n, uv)
+    flipped = surface(info_n, info_uv, prim, beta, gamma, d, n, uv, fx)
     # texture: the texel replaces ambient and diffuse
     trow = tex_table[mi, SLOT_DIFFUSE]
-    textured = trow[TT_ENABLE] != 0
+    textured = is_on(tex) and trow[TT_ENABLE] != 0
     alpha = 0
     if textured:
         level = select_level(path, info_lod[prim], cam[12], trow, ip[IP_LOD])
         bilinear(tex_data, trow, level, uv[0], uv[1], texel, counters)
         for c in range(3):
-            amb[c] = ft(texel[c]) / ft(256.0)
+            amb[c] = div(ft(texel[c]), ft(256.0), fx)
             diff[c] = amb[c]
         alpha = texel[3]
     else:
@@ -116,45 +138,46 @@ def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shad
             diff[c] = mat[M_DIFF + c]
     if tri_flags[prim] & FLAG_TEXTURE_ONLY:
         for c in range(3):
-            col[c] = min(col[c] + w[c] * diff[c], one)
+            col[c] = min(add(col[c], mul(w[c], diff[c], fx), fx), one)
         return False, False, KIND_REFRACTION, err
     nrow = tex_table[mi, SLOT_NORMAL]
-    if ip[IP_NORMAL_MAP] and nrow[TT_ENABLE] != 0:
+    if is_on(tex) and ip[IP_NORMAL_MAP] and nrow[TT_ENABLE] != 0:
         level = select_level(path, info_lod[prim], cam[12], nrow, ip[IP_LOD])
         nearest(tex_data, nrow, level, uv[0], uv[1], texel, counters)
-        flipped = mapped_normal(info_n, prim, texel, d, n)
+        flipped = mapped_normal(info_n, prim, texel, d, n, fx)
     a = mat[M_RIDX]
     if flipped and a != 0:
-        a = one / a
+        a = div(one, a, fx)
     # camera attenuation (fog to the background) on primary hits
     if kind == KIND_PRIMARY and ip[IP_CAM_ATTEN]:
         k = one
         if path > fp[FP_CA_END]:
             k = zero
         elif path > fp[FP_CA_START]:
-            den = fp[FP_CA_W] + fp[FP_CA_W + 1] * t + fp[FP_CA_W + 2] * t * t
-            k = one / den if den != 0 else one
+            den = add(add(fp[FP_CA_W], mul(fp[FP_CA_W + 1], t, fx), fx),
+                      mul(mul(fp[FP_CA_W + 2], t, fx), t, fx), fx)
+            k = div(one, den, fx) if den != 0 else one
         for c in range(3):
-            col[c] = min(col[c] + w[c] * (one - k) * fp[FP_BG + c], one)
-            w[c] = w[c] * k
+            col[c] = min(add(col[c], mul(mul(w[c], sub(one, k, fx), fx), fp[FP_BG + c], fx), fx), one)
+            w[c] = mul(w[c], k, fx)
     # colours of the secondary rays (6.6)
     passthrough = False
     for c in range(3):
         refl[c] = zero
         refr[c] = zero
-    if depth < ip[IP_BOUNCE]:
+    if sec and depth < ip[IP_BOUNCE]:
         if mat[M_REFL] != 0:
             for c in range(3):
-                refl[c] = mat[M_REFL] * mat[M_SPEC + c]
+                refl[c] = mul(mat[M_REFL], mat[M_SPEC + c], fx)
         if mat[M_TRANS] != 0:
             for c in range(3):
                 refr[c] = mat[M_TRANS]
         if textured:
             if alpha != 0:
-                f = one - ft(alpha) / ft(256.0)
+                f = sub(one, div(ft(alpha), ft(256.0), fx), fx)
                 for c in range(3):
-                    refl[c] *= f
-                    refr[c] *= f
+                    refl[c] = mul(refl[c], f, fx)
+                    refr[c] = mul(refr[c], f, fx)
             else:
                 for c in range(3):
                     refl[c] = zero
@@ -169,39 +192,43 @@ def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shad
     tmin = fp[FP_TMIN]
     for li in range(lights.shape[0]):
         light = lights[li]
-        dist = ft(light_vector(light, p, lv))
-        ln = _normalise(lv)
+        dist = ft(light_vector(light, p, lv, fx))
+        ln = _normalise(lv, fx)
         typ = light[L_TYPE]
         if typ == TYPE_DIRECTIONAL:
             valid = dist >= 0
         else:
-            valid = (n[0] * lv[0] + n[1] * lv[1] + n[2] * lv[2]) > 0 and ln > 0
-        factor = distance_attenuation(light, dist)
+            valid = dot3(n, lv, fx) > 0 and ln > 0
+        factor = distance_attenuation(light, dist, fx)
         if typ == TYPE_SPOT:
-            sf, inside = spot_factor(light, lv)
-            factor *= sf
+            sf, inside = spot_factor(light, lv, fx)
+            factor = mul(factor, sf, fx)
             valid = valid and inside
-        if ip[IP_SHADOW]:
+        if shd and ip[IP_SHADOW]:
             for c in range(3):
                 tau[c] = one if valid else zero
             if valid:
                 counters[C_RAY + KIND_SHADOW] += 1
-                offset_origin(p, d, -one, so)
-                reciprocal(lv, linv)
+                offset_origin(p, d, -one, so, fx, fp[FP_OFFSET])
+                reciprocal(lv, linv, fx)
                 e = transmittance(so, lv, linv, tmin, dist, prim, geo, shade, ip[IP_COLOR_SHADOW],
-                                  ip[IP_WATCHDOG], stk_n, stk_t0, stk_t1, tau, texel, counters)
+                                  ip[IP_WATCHDOG], stk_n, stk_t0, stk_t1, tau, texel, counters,
+                                  fx, top, tex)
                 if e and not err:
                     err = e
         else:
             for c in range(3):
                 tau[c] = one
-        light_terms(mat, amb, diff, light, n, lv, d, tau, ft(factor), ad, s)
+        light_terms(mat, amb, diff, light, n, lv, d, tau, ft(factor), ad, s, fx)
     # the mix (6.5)
     for c in range(3):
-        col[c] = min(col[c] + ad[c] * (one - refr[c]) * w[c] + s[c] * w[c], one)
-    m = max(one - max3(s), zero)
+        col[c] = min(add(add(col[c], mul(mul(ad[c], sub(one, refr[c], fx), fx), w[c], fx), fx),
+                         mul(s[c], w[c], fx), fx), one)
+    if not sec:
+        return False, False, KIND_REFRACTION, err
+    m = max(sub(one, max3(s), fx), zero)
     for c in range(3):
-        refr[c] *= m
+        refr[c] = mul(refr[c], m, fx)
     # children (6.6)
     has_refl = refl[0] != 0 or refl[1] != 0 or refl[2] != 0
     has_refr = refr[0] != 0 or refr[1] != 0 or refr[2] != 0
@@ -209,22 +236,22 @@ def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shad
         return False, False, KIND_REFRACTION, err
     rw, tw = v[V_RW], v[V_TW]
     for c in range(3):
-        rw[c] = w[c] * refl[c]
+        rw[c] = mul(w[c], refl[c], fx)
     if has_refr:
-        if refract(d, n, a, v[V_TD]):
-            _normalise(v[V_TD])
-            offset_origin(p, d, one, v[V_TO])
+        if refract(d, n, a, v[V_TD], fx):
+            _normalise(v[V_TD], fx)
+            offset_origin(p, d, one, v[V_TO], fx, fp[FP_OFFSET])
             for c in range(3):
-                tw[c] = w[c] * refr[c]
+                tw[c] = mul(w[c], refr[c], fx)
         else:  # total internal reflection: one reflection ray carries both weights
             has_refr = False
             has_refl = True
             for c in range(3):
-                rw[c] = w[c] * (refr[c] + refl[c])
+                rw[c] = mul(w[c], add(refr[c], refl[c], fx), fx)
     if has_refl:
-        reflect(d, n, v[V_RD])
-        _normalise(v[V_RD])
-        offset_origin(p, d, -one, v[V_RO])
+        reflect(d, n, v[V_RD], fx)
+        _normalise(v[V_RD], fx)
+        offset_origin(p, d, -one, v[V_RO], fx, fp[FP_OFFSET])
     thr = fp[FP_THRESHOLD]
     if thr > 0:
         if has_refl and max3(rw) < thr:
@@ -244,9 +271,10 @@ def _load(v, row_o, row_d, row_w):
 
 @kernel
 def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk_t1, sf, si,
-               counters):
+               counters, fx, tex):
     """Trace the pixels of tile (tx, ty) into ``fb``; one call per tile, a loop per pixel."""
     ft = cam.dtype.type
+    top = ip[IP_UNITS] & UNIT_TOP_LEVEL
     groups, node_f, node_i, leaf_f, leaf_i = geo[G_GROUPS], geo[G_NODES_F], geo[G_NODES_I], \
         geo[G_LEAF_F], geo[G_LEAF_I]
     width = ip[IP_W]
@@ -273,7 +301,7 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
                 col[c] = ft(0.0)
                 w[c] = ft(1.0)
                 o[c] = cam[c]
-            primary_direction(cam, x, y, d)
+            primary_direction(cam, x, y, d, fx)
             # typed int64 from the start: a literal first value (Literal[int](0)) would make
             # numba compile closest_hit and shade_hit once more for it (~20 s of a cold start)
             depth = np.int64(0)
@@ -284,12 +312,12 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
             err = 0
             for _ray in range(MAX_RAYS):
                 counters[C_RAY + kind] += 1
-                reciprocal(d, v[V_INV])
+                reciprocal(d, v[V_INV], fx)
                 # the group boxes first, here: a ray that misses them all (most of a frame's
                 # background) is a miss without the call (closest_hit would find the same)
                 boxed = False
-                for gi in range(groups.shape[0]):
-                    if box_interval(o, v[V_INV], groups, gi, tmin, tmax)[2]:
+                for gi in range(groups.shape[0] if top else min(groups.shape[0], 1)):
+                    if box_interval(o, v[V_INV], groups, gi, tmin, tmax, fx)[2]:
                         boxed = True
                         break
                 prim = -1
@@ -297,7 +325,7 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
                 if boxed:
                     prim, t, b, g, e = closest_hit(v, tmin, tmax, exclude, groups, node_f, node_i,
                                                    leaf_f, leaf_i, watchdog, stk_n, stk_t0,
-                                                   stk_t1, counters)
+                                                   stk_t1, counters, fx, top, fp[FP_BARY_ERR])
                     if e and not err:
                         err = e
                 spawned = False
@@ -306,12 +334,13 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
                         if kind == KIND_PRIMARY:
                             col[c] = fp[FP_BG + c]
                         else:
-                            col[c] = min(col[c] + w[c] * fp[FP_BG + c], ft(1.0))
+                            col[c] = min(add(col[c], mul(w[c], fp[FP_BG + c], fx), fx), ft(1.0))
                 else:
-                    path = path + t
+                    path = add(path, t, fx)
                     has_refl, has_refr, rkind, e = shade_hit(prim, t, b, g, w, depth, path, kind,
                                                              cam, fp, ip, geo, shade, v, texel,
-                                                             stk_n, stk_t0, stk_t1, counters)
+                                                             stk_n, stk_t0, stk_t1, counters, fx,
+                                                             tex)
                     if e and not err:
                         err = e
                     if has_refl or has_refr:
@@ -357,7 +386,7 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
 
 
 @njit(cache=True, parallel=True, nogil=True)
-def render_tiles(cam, fp, ip, geo, shade, fb, tile_counters):
+def render_tiles(cam, fp, ip, geo, shade, fb, tile_counters, fx, tex):
     """The parallel loop over the tiles; the GIL is released for the whole frame (a link
     server keeps answering its keepalives meanwhile)."""
     width = ip[IP_W]
@@ -373,17 +402,20 @@ def render_tiles(cam, fp, ip, geo, shade, fb, tile_counters):
         sf = np.empty((RAY_STACK, SF_COLS), dtype=cam.dtype)
         si = np.empty((RAY_STACK, SI_COLS), dtype=np.int64)
         trace_tile(tile % tiles_x, tile // tiles_x, cam, fp, ip, geo, shade, fb, v, texel, stk_n,
-                   stk_t0, stk_t1, sf, si, tile_counters[tile])
+                   stk_t0, stk_t1, sf, si, tile_counters[tile], fx, tex)
 
 
-def render_frame(cam, fp, ip, geo, shade, fb, tile_counters) -> None:
+def render_frame(cam, fp, ip, geo, shade, fb, tile_counters, fx=None, tex=1) -> None:
     """Render into ``fb`` (uint32 words of the framebuffer, row stride ip[IP_STRIDE]).
+
+    ``fx``: None, or units.f24x.FX_ON for the f24x arithmetic; ``tex``: None compiles the
+    texture unit out (the frame enables no texture), 1 keeps it; ip[IP_UNITS]: the units.
 
     Runs render_tiles with dynamic scheduling, TILE_CHUNK tiles at a time (set from here:
     inside a jitted function the setting would make it uncacheable).
     """
     chunk = set_parallel_chunksize(TILE_CHUNK)
     try:
-        render_tiles(cam, fp, ip, geo, shade, fb, tile_counters)
+        render_tiles(cam, fp, ip, geo, shade, fb, tile_counters, fx, tex)
     finally:
         set_parallel_chunksize(chunk)

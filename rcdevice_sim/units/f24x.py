@@ -47,7 +47,10 @@ _F32_FLUSH_E = np.uint32(127 - 62)
 _F32_SAT_E = np.uint32(127 + 65)
 _SIGN64 = np.uint64(1 << 63)
 
-_inline = njit(cache=True, inline="always")
+_called = njit(cache=True, _nrt=False)
+"""The rounded operations are compiled once and called: inlined at numba IR level into every
+operation of the kernels they made the f24x compile take minutes (numba re-types an inlined
+function at each call site); LLVM still inlines the calls where it pays."""
 
 
 def _off(fx) -> bool:
@@ -56,7 +59,7 @@ def _off(fx) -> bool:
 
 # -- the rounding rule, on float64 and float32 values (also callable from Python) ----------
 
-@_inline
+@_called
 def q64(x):
     """A float64 value rounded to the f24 grid: truncate, flush, saturate (NaN stays NaN)."""
     b = np.float64(x).view(np.uint64)
@@ -70,7 +73,7 @@ def q64(x):
     return np.uint64(b & ~_F64_LOW).view(np.float64)
 
 
-@_inline
+@_called
 def q32(x):
     """A float32 value rounded to the f24 grid (the f24 codec's encode then decode)."""
     b = np.float32(x).view(np.uint32)
@@ -84,7 +87,7 @@ def q32(x):
     return np.uint32(b & ~_F32_LOW).view(np.float32)
 
 
-@_inline
+@_called
 def guard_add64(a, b):
     """The adder on two f24 values held in float64: align with one guard bit, add, round."""
     if a == 0:
@@ -100,7 +103,7 @@ def guard_add64(a, b):
     return q64(big + aligned)
 
 
-@_inline
+@_called
 def div64(a, b):
     """The divider: truncated quotient; x / 0 the signed maximum, 0 / x = 0 / 0 = 0."""
     if b == 0:
@@ -112,7 +115,7 @@ def div64(a, b):
     return q64(a / b)
 
 
-@_inline
+@_called
 def pow64(a, b):
     """The power unit: truncated a ** b, 0 when a is 0 (also for b = 0)."""
     if a == 0:

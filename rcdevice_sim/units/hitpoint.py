@@ -8,40 +8,47 @@ T, B, N_t slots of the primitive info and the nearest texel's bytes, nX = (c - 1
 c >= 128 else -(127 - c)/128; flipped when N_t faces away from the ray).
 Does not model: the emulator's per-operation rounding.
 Choices: a zero-length interpolated normal stays zero (the hit then gets ambient only); a
-zero refraction ratio is not inverted.
+zero refraction ratio is not inverted. Every operation goes through units/f24x (``fx``: None
+bare, FX_ON rounded to f24 for the f24x variant).
 """
 from __future__ import annotations
 
-import numpy as np
+from .f24x import add, div, dot3, mul, sqrt, sub
 from .jit import helper, kernel
 
 
 @helper
-def hit_position(o, d, t, out):
+def hit_position(o, d, t, out, fx=None):
     for i in range(3):
-        out[i] = o[i] + t * d[i]
+        out[i] = add(o[i], mul(t, d[i], fx), fx)
 
 
 @helper
-def _normalise(v):
-    n = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+def _normalise(v, fx=None):
+    n = sqrt(dot3(v, v, fx), fx)
     if n > 0:
         for i in range(3):
-            v[i] = v[i] / n
+            v[i] = div(v[i], n, fx)
+
+
+@helper
+def _lerp3(a0, a1, a2, b, g, fx):
+    """a0 + b (a1 - a0) + g (a2 - a0), left to right."""
+    return add(add(a0, mul(b, sub(a1, a0, fx), fx), fx), mul(g, sub(a2, a0, fx), fx), fx)
 
 
 @kernel
-def surface(info_n, info_uv, p, beta, gamma, d, n_out, uv_out):
+def surface(info_n, info_uv, p, beta, gamma, d, n_out, uv_out, fx=None):
     """Interpolated unit normal (facing the ray) and uv of primitive ``p``; True if flipped."""
     ft = n_out.dtype.type
     b = max(beta, ft(0.0))
     g = max(gamma, ft(0.0))
     for i in range(3):
-        n_out[i] = info_n[p, i] + b * (info_n[p, 3 + i] - info_n[p, i]) + g * (info_n[p, 6 + i] - info_n[p, i])
+        n_out[i] = _lerp3(info_n[p, i], info_n[p, 3 + i], info_n[p, 6 + i], b, g, fx)
     for i in range(2):
-        uv_out[i] = info_uv[p, i] + b * (info_uv[p, 2 + i] - info_uv[p, i]) + g * (info_uv[p, 4 + i] - info_uv[p, i])
-    _normalise(n_out)
-    if n_out[0] * d[0] + n_out[1] * d[1] + n_out[2] * d[2] > 0:
+        uv_out[i] = _lerp3(info_uv[p, i], info_uv[p, 2 + i], info_uv[p, 4 + i], b, g, fx)
+    _normalise(n_out, fx)
+    if dot3(n_out, d, fx) > 0:
         for i in range(3):
             n_out[i] = -n_out[i]
         return True
@@ -56,7 +63,7 @@ def _map_component(c):
 
 
 @kernel
-def mapped_normal(info_n, p, texel, d, n_out):
+def mapped_normal(info_n, p, texel, d, n_out, fx=None):
     """Normal from a normal-map texel (raw bytes) and the T, B, N_t slots; True if flipped."""
     ft = n_out.dtype.type
     nr = ft(_map_component(texel[0]))
@@ -64,11 +71,12 @@ def mapped_normal(info_n, p, texel, d, n_out):
     nb = ft(_map_component(texel[2]))
     facing = ft(0.0)
     for i in range(3):
-        n_out[i] = nr * info_n[p, i] + ng * info_n[p, 3 + i] + nb * info_n[p, 6 + i]
-        facing += info_n[p, 6 + i] * d[i]
+        n_out[i] = add(add(mul(nr, info_n[p, i], fx), mul(ng, info_n[p, 3 + i], fx), fx),
+                       mul(nb, info_n[p, 6 + i], fx), fx)
+        facing = add(facing, mul(info_n[p, 6 + i], d[i], fx), fx)
     flipped = facing > 0
     if flipped:
         for i in range(3):
             n_out[i] = -n_out[i]
-    _normalise(n_out)
+    _normalise(n_out, fx)
     return flipped

@@ -14,16 +14,19 @@ Each ray carries origin, direction, weight, depth, path length and the primitive
 OPTION.threshold_weight [inferred]: a ray whose max weight is below it is not spawned.
 Does not model: the emulator's truncation of the two colours to 12 fraction bits.
 Choices: the origin offset is 4 * 2^-16 * |P_i| per axis (about two f24 error bounds of a
-coordinate, 6.2), signed by the direction's component; the primitive of the hit is also
-excluded from the child's traversal (5.5).
+coordinate, 6.2; OFFSET_REL_F32 = 4 * 2^-24 for the f32 records, whose coordinates are
+256 times finer), signed by the direction's component; the primitive of the hit is also
+excluded from the child's traversal (5.5). Every operation goes through units/f24x (``fx``:
+None bare, FX_ON rounded to f24 for the f24x variant).
 """
 from __future__ import annotations
 
-import numpy as np
+from .f24x import add, dot3, mul, sqrt, sub
 from .jit import helper
 
 RAY_STACK = 4
 OFFSET_REL = 4.0 * 2.0 ** -16
+OFFSET_REL_F32 = 4.0 * 2.0 ** -24
 # stack row layout (float part): origin 0..2, direction 3..5, weight 6..8, path length 9
 S_O, S_D, S_W, S_T = 0, 3, 6, 9
 SF_COLS = 10
@@ -33,38 +36,38 @@ SI_COLS = 3
 
 
 @helper
-def offset_origin(p, d, sign, out):
+def offset_origin(p, d, sign, out, fx=None, rel=OFFSET_REL):
     """P moved by a few ULPs per axis along (sign = 1) or against (sign = -1) direction d."""
     ft = out.dtype.type
-    rel = ft(OFFSET_REL)
+    rel = ft(rel)
     for i in range(3):
-        e = rel * abs(p[i])
+        e = mul(rel, abs(p[i]), fx)
         if d[i] > 0:
-            out[i] = p[i] + sign * e
+            out[i] = add(p[i], mul(sign, e, fx), fx)
         elif d[i] < 0:
-            out[i] = p[i] - sign * e
+            out[i] = sub(p[i], mul(sign, e, fx), fx)
         else:
             out[i] = p[i]
 
 
 @helper
-def reflect(d, n, out):
+def reflect(d, n, out, fx=None):
     """R = D - 2 (D.N) N."""
-    dn = d[0] * n[0] + d[1] * n[1] + d[2] * n[2]
+    dn = dot3(d, n, fx)
     for i in range(3):
-        out[i] = d[i] - (dn + dn) * n[i]
+        out[i] = sub(d[i], mul(add(dn, dn, fx), n[i], fx), fx)
 
 
 @helper
-def refract(d, n, a, out):
+def refract(d, n, a, out, fx=None):
     """Refracted direction for ratio a = n1/n2 into ``out``; False on total internal reflection."""
-    c = -(d[0] * n[0] + d[1] * n[1] + d[2] * n[2])
-    r = 1 - a * a * (1 - c * c)
+    c = -dot3(d, n, fx)
+    r = sub(1, mul(mul(a, a, fx), sub(1, mul(c, c, fx), fx), fx), fx)
     if not r > 0:
         return False
-    k = a * c - np.sqrt(r)
+    k = sub(mul(a, c, fx), sqrt(r, fx), fx)
     for i in range(3):
-        out[i] = a * d[i] + k * n[i]
+        out[i] = add(mul(a, d[i], fx), mul(k, n[i], fx), fx)
     return True
 
 

@@ -16,17 +16,22 @@ of two triangles, is counted once). The factor follows ALGORITHMS 6.10 [inferred
 * else the occluder is opaque: tau = 0.
 Does not model: the emulator's "r = g = 0, b != 0 forces tau = 0" record quirk (5.6 [bug?]).
 Choices: the walk stops as soon as every channel of tau is 0 (the product cannot change, so
-the image is the same; only the counters differ from a full walk).
+the image is the same; only the counters differ from a full walk). Every operation goes
+through units/f24x (``fx``); ``top`` and ``tex`` switch the frame's units: ``top`` (0 or
+not): without a top level only group 0 is walked;
+``tex`` (None or 1, compile-time like ``fx``): without the texture unit no occluder reads a
+texel (the device only drops a unit the frame does not use).
 """
 from __future__ import annotations
 
 import numpy as np
+from .f24x import add, div, is_on, mul, pow_, sub
 from .jit import helper, kernel
 
 from .texture import SLOT_DIFFUSE, TT_ENABLE, bilinear
-from .traversal import C_NODES, C_TRIS, ERR_NONE, ERR_STACK, ERR_WATCHDOG, G_GROUPS, G_INFO_UV, \
-    G_LISTS, G_NODE_F, G_NODE_I, G_TRI, G_TRI_FLAGS, G_TRI_MAT, ULP5, box_interval, node_step, \
-    wald_test
+from .traversal import C_NODES, C_TRIS, ERR_NONE, ERR_STACK, ERR_WATCHDOG, G_GROUPS, \
+    G_INFO_UV, G_LISTS, G_NODE_F, G_NODE_I, G_TRI, G_TRI_FLAGS, G_TRI_MAT, ULP5, box_interval, \
+    node_step, wald_test
 
 M_TRANS = 12
 FLAG_TRANSMITTANCE_SHADOW, FLAG_TEXTURE_ONLY, FLAG_TEXTURE_ALPHA_SHADOW = 1, 2, 4
@@ -35,36 +40,39 @@ C_TEXTURE_SHADOW = 7
 
 
 @helper
-def _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters):
+def _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters, fx=None, tex=1):
     """Multiply ``tau`` by the factor of occluder ``p`` hit at barycentrics (b, gm)."""
     tri_mat, tri_flags, info_uv = geo[G_TRI_MAT], geo[G_TRI_FLAGS], geo[G_INFO_UV]
     materials, transmit, tex_table, tex_data = shade[0], shade[2], shade[3], shade[4]
     ft = tau.dtype.type
     flags = tri_flags[p]
     mat = tri_mat[p]
-    if flags & FLAG_TEXTURE_ALPHA_SHADOW and tex_table[mat, SLOT_DIFFUSE, TT_ENABLE]:
+    if is_on(tex) and flags & FLAG_TEXTURE_ALPHA_SHADOW and tex_table[mat, SLOT_DIFFUSE, TT_ENABLE]:
         b = max(b, ft(0.0))
         gm = max(gm, ft(0.0))
-        u = info_uv[p, 0] + b * (info_uv[p, 2] - info_uv[p, 0]) + gm * (info_uv[p, 4] - info_uv[p, 0])
-        v = info_uv[p, 1] + b * (info_uv[p, 3] - info_uv[p, 1]) + gm * (info_uv[p, 5] - info_uv[p, 1])
+        u = add(add(info_uv[p, 0], mul(b, sub(info_uv[p, 2], info_uv[p, 0], fx), fx), fx),
+                mul(gm, sub(info_uv[p, 4], info_uv[p, 0], fx), fx), fx)
+        v = add(add(info_uv[p, 1], mul(b, sub(info_uv[p, 3], info_uv[p, 1], fx), fx), fx),
+                mul(gm, sub(info_uv[p, 5], info_uv[p, 1], fx), fx), fx)
         bilinear(tex_data, tex_table[mat, SLOT_DIFFUSE], 0, u, v, texel, counters)
         counters[C_TEXTURE_SHADOW] += 1
         alpha = texel[3]
         if alpha != 0:
-            base = ft(1.0) - ft(alpha) / ft(256.0)
+            base = sub(ft(1.0), div(ft(alpha), ft(256.0), fx), fx)
             for c in range(3):
                 if base <= 0:
                     tau[c] = 0
                 else:
-                    tau[c] *= base ** (ft(5.0) - ft(4.0) * ft(texel[c]) / ft(256.0))
+                    e = sub(ft(5.0), div(mul(ft(4.0), ft(texel[c]), fx), ft(256.0), fx), fx)
+                    tau[c] = mul(tau[c], pow_(base, e, fx), fx)
     elif flags & FLAG_TRANSMITTANCE_SHADOW:
         if color_shadow:
             for c in range(3):
-                tau[c] *= transmit[mat, c]
+                tau[c] = mul(tau[c], transmit[mat, c], fx)
         else:
             g = materials[mat, M_TRANS]
             for c in range(3):
-                tau[c] *= g
+                tau[c] = mul(tau[c], g, fx)
     else:
         for c in range(3):
             tau[c] = 0
@@ -72,7 +80,7 @@ def _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters):
 
 @kernel
 def transmittance(o, d, inv_d, tmin, length, exclude, geo, shade, color_shadow, watchdog,
-                  stack_node, stack_t0, stack_t1, tau, texel, counters):
+                  stack_node, stack_t0, stack_t1, tau, texel, counters, fx=None, top=1, tex=1):
     """Multiply ``tau`` (3,) by the transmittance of the ray (o, d) up to ``length``.
 
     Returns a SIMX error code (0 none, 5 watchdog, 6 stack overflow).
@@ -86,8 +94,9 @@ def transmittance(o, d, inv_d, tmin, length, exclude, geo, shade, color_shadow, 
     last_t = ft(-1.0)
     n_nodes = 0
     n_tris = 0
-    for g in range(groups.shape[0]):
-        t0, t1, hit = box_interval(o, inv_d, groups, g, tmin, length)
+    n_groups = groups.shape[0] if top else min(groups.shape[0], 1)
+    for g in range(n_groups):
+        t0, t1, hit = box_interval(o, inv_d, groups, g, tmin, length, fx)
         if not hit:
             continue
         node = np.int64(groups[g, 6])
@@ -103,7 +112,7 @@ def transmittance(o, d, inv_d, tmin, length, exclude, geo, shade, color_shadow, 
             meta = np.int64(node_i[node, 1])
             if meta & 7 < 3:
                 node, t1, sp, ovf = node_step(node, meta, o, d, inv_d, t0, t1, length, node_f,
-                                              stack_node, stack_t0, stack_t1, sp)
+                                              stack_node, stack_t0, stack_t1, sp, fx)
                 if ovf:
                     err = ERR_STACK
                 continue
@@ -117,11 +126,13 @@ def transmittance(o, d, inv_d, tmin, length, exclude, geo, shade, color_shadow, 
                 if p == exclude:
                     continue
                 n_tris += 1
-                t, b, gm, ok = wald_test(tri, p, o, d, max(tmin, lo), min(length, hi))
+                # the fixed tolerance only (traversal: error correction widens a neighbour's
+                # edge onto the point the shadow ray starts from)
+                t, b, gm, ok = wald_test(tri, p, o, d, max(tmin, lo), min(length, hi), fx, 0.0)
                 if not ok or not t < hi or t == last_t:
                     continue
                 last_t = t
-                _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters)
+                _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters, fx, tex)
                 if tau[0] == 0 and tau[1] == 0 and tau[2] == 0:
                     sp = -1
                     break

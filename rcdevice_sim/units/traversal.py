@@ -11,13 +11,27 @@ triangle the ray starts from, equal distances broken by the inside score, hits b
 leaf's interval accepted), 5.8 the Wald test on the stored record (two-sided, no culling).
 Does not model: the reserved "empty child" encodings (the builder never emits them; an
 axis value above 3 is rejected by the scene decoder), the emulator's per-operation error
-bounds (a fixed barycentric tolerance of 2^-14 replaces them, 5.7), cache and bus timing.
+tracking (5.7), cache and bus timing.
+Error correction (5.7, "beta may be negative as long as |beta| is below its error bound"):
+a hit is accepted when beta >= -e_b, gamma >= -e_g and beta + gamma <= 1 + e_b + e_g with
+e_b = min(max(2^-14, bary_err * (|bd| + |bnu hu| + |bnv hv|)), BARY_CAP) (gamma likewise
+with cd, cnu, cnv): the error of a barycentric computed from rounded coefficients grows with
+the magnitude of its terms, so a fixed tolerance alone lets rays through the shared edges
+of small triangles far from the origin (cracks); ``bary_err`` is the relative error of the
+records' format (BARY_ERR_F24, BARY_ERR_F32), passed by the caller, and BARY_CAP the
+emulator's tolerance without error correction (0xB80624 = 0.008): beyond it an edge would
+visibly grow past its neighbours' silhouette, and a near-degenerate record (huge
+coefficients) would cover its plane. Shadow rays keep the fixed tolerance: a neighbour's
+widened edge would shadow the points next to it (acne on every convex mesh).
 Choices: "5 ULP" is a relative tolerance of 5 * 2^-16 of the interval end (one f24 ULP is
 2^-16 relative); the minimum distance is AST.MinDist when non-zero, else 2^-26 (the caller
 passes it). The hardware has no stack overflow check; the model drops the far child and
 reports error 6; a per-ray step limit (node steps plus triangle tests, SIMX.watchdog) ends a
-runaway ray with error 5. Every float is of the variant's type (the arrays' dtype): one
-source, two compiled specialisations (float32 for f24, float64 for f64).
+runaway ray with error 5. Every float is of the variant's type (the arrays' dtype) and every
+operation of the box test, the node step and the Wald test goes through units/f24x: one
+source, compiled per float type and per ``fx`` (None: the bare operations of f24, f32 and f64;
+FX_ON: each result rounded to f24, the f24x variant). ``top`` (0 or not) says whether the
+frame has a top level: without one (a single tree) closest_hit tests group 0 only.
 Speed (the arithmetic and the order of every decision are those of the helpers below, so the
 hits are bit for bit the same): closest_hit walks the tree with the node step written out
 in its loop, reads the triangle records in leaf order (``leaf``: the record of every list
@@ -29,11 +43,19 @@ scene tuple: every array argument of a numba call is a dozen machine words to pa
 from __future__ import annotations
 
 import numpy as np
+from .f24x import add, div, mul, sub
 from .jit import helper, kernel
 
 STACK = 64
 BARY_EPS = 2.0 ** -14
 """Barycentric tolerance of the float model (ALGORITHMS 5.7 suggests 2^-14 .. 2^-12)."""
+BARY_ERR_F24 = 2.0 ** -15
+"""Relative error bound of a barycentric term from f24 records: two f24 ULPs (the
+coefficient's truncation and the product's)."""
+BARY_ERR_F32 = 2.0 ** -22
+"""The same for the f32 extension records: a few float32 ULPs."""
+BARY_CAP = 2.0 ** -7
+"""Largest barycentric tolerance of the error correction (the emulator's fixed tolerance)."""
 ULP5 = 5.0 * 2.0 ** -16
 """Five f24 ULPs, relative."""
 
@@ -55,14 +77,14 @@ LEAF_AXIS, LEAF_PRIM, LEAF_COLS = 9, 10, 11
 
 
 @helper
-def box_interval(o, inv_d, groups, g, tmin, tmax):
+def box_interval(o, inv_d, groups, g, tmin, tmax, fx=None):
     """(t0, t1, hit) of the slab test of group row ``g`` (min xyz, max xyz, root)."""
     ft = groups.dtype.type
     near = ft(-np.inf)
     far = ft(np.inf)
     for a in range(3):
-        t1 = (groups[g, a] - o[a]) * inv_d[a]
-        t2 = (groups[g, 3 + a] - o[a]) * inv_d[a]
+        t1 = mul(sub(groups[g, a], o[a], fx), inv_d[a], fx)
+        t2 = mul(sub(groups[g, 3 + a], o[a], fx), inv_d[a], fx)
         if t1 > t2:
             t1, t2 = t2, t1
         if t1 > near:
@@ -74,7 +96,7 @@ def box_interval(o, inv_d, groups, g, tmin, tmax):
 
 
 @helper
-def wald_test(tri, p, o, d, tlo, thi):
+def wald_test(tri, p, o, d, tlo, thi, fx=None, bary_err=BARY_ERR_F24):
     """(t, beta, gamma, ok) of the Wald test on record row ``p`` of ``tri``.
 
     Record columns: bd cd bnu bnv cnu cnv nd nu nv, projection axis k. A hit distance
@@ -85,18 +107,23 @@ def wald_test(tri, p, o, d, tlo, thi):
     k = np.uint64(np.int64(r[TRI_AXIS]))
     u = k + np.uint64(1) if k < np.uint64(2) else np.uint64(0)
     v = k + np.uint64(2) if k < np.uint64(1) else k - np.uint64(1)
-    den = d[k] + r[7] * d[u] + r[8] * d[v]
+    den = add(add(d[k], mul(r[7], d[u], fx), fx), mul(r[8], d[v], fx), fx)
     if den == 0:
         return ft(0.0), ft(0.0), ft(0.0), False
-    t = (r[6] - o[k] - (r[7] * o[u] + r[8] * o[v])) / den
+    t = div(sub(sub(r[6], o[k], fx), add(mul(r[7], o[u], fx), mul(r[8], o[v], fx), fx), fx), den, fx)
     if not (t >= tlo and t <= thi):
         return t, ft(0.0), ft(0.0), False
-    hu = o[u] + t * d[u]
-    hv = o[v] + t * d[v]
-    beta = r[0] + r[2] * hu + r[3] * hv
-    gamma = r[1] + r[4] * hu + r[5] * hv
+    hu = add(o[u], mul(t, d[u], fx), fx)
+    hv = add(o[v], mul(t, d[v], fx), fx)
+    beta = add(add(r[0], mul(r[2], hu, fx), fx), mul(r[3], hv, fx), fx)
+    gamma = add(add(r[1], mul(r[4], hu, fx), fx), mul(r[5], hv, fx), fx)
     eps = ft(BARY_EPS)
-    ok = beta >= -eps and gamma >= -eps and beta + gamma <= ft(1.0) + eps
+    ok = beta >= -eps and gamma >= -eps and add(beta, gamma, fx) <= ft(1.0) + eps
+    if not ok and bary_err > 0:
+        cap = ft(BARY_CAP)
+        eb = min(max(eps, bary_err * (abs(r[0]) + abs(r[2] * hu) + abs(r[3] * hv))), cap)
+        eg = min(max(eps, bary_err * (abs(r[1]) + abs(r[4] * hu) + abs(r[5] * hv))), cap)
+        ok = beta >= -eb and gamma >= -eg and add(beta, gamma, fx) <= ft(1.0) + eb + eg
     return t, beta, gamma, ok
 
 
@@ -113,12 +140,13 @@ def inside_score(beta, gamma):
 
 
 @helper
-def node_step(node, meta, o, d, inv_d, t0, t1, t_hit, node_f, stack_node, stack_t0, stack_t1, sp):
+def node_step(node, meta, o, d, inv_d, t0, t1, t_hit, node_f, stack_node, stack_t0, stack_t1, sp,
+              fx=None):
     """One inner-node step (5.4): (next node, its t1, stack pointer, overflowed)."""
     ft = node_f.dtype.type
     axis = np.uint64(meta & 7)
     s = node_f[np.uint64(node), 0]
-    tp = (s - o[axis]) * inv_d[axis]
+    tp = mul(sub(s, o[axis], fx), inv_d[axis], fx)
     left = node + 1
     right = meta >> 3
     if o[axis] < s or (o[axis] == s and d[axis] <= 0):
@@ -145,7 +173,7 @@ def node_step(node, meta, o, d, inv_d, t0, t1, t_hit, node_f, stack_node, stack_
 
 @kernel
 def closest_hit(ray, tmin, tmax, exclude, groups, node_f, node_i, leaf_f, leaf_i, watchdog,
-                stack_node, stack_t0, stack_t1, counters):
+                stack_node, stack_t0, stack_t1, counters, fx=None, top=1, bary_err=BARY_ERR_F24):
     """Closest hit of a ray over every group: (prim, t, beta, gamma, error).
 
     ``ray`` rows 0, 1, 2: origin, unit direction, reciprocal direction; ``node_f`` and
@@ -154,10 +182,12 @@ def closest_hit(ray, tmin, tmax, exclude, groups, node_f, node_i, leaf_f, leaf_i
     (G_* above); ``exclude`` the primitive the ray starts from
     (-1 for primary rays). Node steps and triangle tests are added to ``counters``.
     The node step is node_step's and the triangle test wald_test's, written out here.
+    ``fx``, ``top`` and ``bary_err``: see the module docstring.
     """
     ft = leaf_f.dtype.type
     tol = ft(ULP5)
     eps = ft(BARY_EPS)
+    cap = ft(BARY_CAP)
     lim = ft(1.0) + eps
     zero = ft(0.0)
     best_prim = -1
@@ -170,8 +200,9 @@ def closest_hit(ray, tmin, tmax, exclude, groups, node_f, node_i, leaf_f, leaf_i
     n_tris = 0
     depth = np.uint64(stack_node.shape[0])
     one_u = np.uint64(1)
-    for g in range(groups.shape[0]):
-        t0, t1, hit = box_interval(ray[0], ray[2], groups, g, tmin, best_t)
+    n_groups = groups.shape[0] if top else min(groups.shape[0], 1)
+    for g in range(n_groups):
+        t0, t1, hit = box_interval(ray[0], ray[2], groups, g, tmin, best_t, fx)
         if not hit:
             continue
         node = np.uint64(np.int64(groups[g, 6]))
@@ -191,7 +222,7 @@ def closest_hit(ray, tmin, tmax, exclude, groups, node_f, node_i, leaf_f, leaf_i
                 # node_step (5.4)
                 s = node_f[n2]
                 oa = ray[0, axis]
-                tp = (s - oa) * ray[2, axis]
+                tp = mul(sub(s, oa, fx), ray[2, axis], fx)
                 left = node + one_u
                 right = meta >> np.uint64(3)
                 to_left = oa < s or (oa == s and ray[1, axis] <= 0)
@@ -229,20 +260,27 @@ def closest_hit(ray, tmin, tmax, exclude, groups, node_f, node_i, leaf_f, leaf_i
                 dv = ray[1, v]
                 nu = leaf_f[e, 7]
                 nv = leaf_f[e, 8]
-                den = ray[1, k] + nu * du + nv * dv
+                den = add(add(ray[1, k], mul(nu, du, fx), fx), mul(nv, dv, fx), fx)
                 if den == 0:
                     continue
                 ou = ray[0, u]
                 ov = ray[0, v]
-                t = (leaf_f[e, 6] - ray[0, k] - (nu * ou + nv * ov)) / den
+                t = div(sub(sub(leaf_f[e, 6], ray[0, k], fx), add(mul(nu, ou, fx), mul(nv, ov, fx), fx),
+                            fx), den, fx)
                 if not (t >= tmin and t <= best_t):
                     continue
-                hu = ou + t * du
-                hv = ov + t * dv
-                b = leaf_f[e, 0] + leaf_f[e, 2] * hu + leaf_f[e, 3] * hv
-                gm = leaf_f[e, 1] + leaf_f[e, 4] * hu + leaf_f[e, 5] * hv
-                if not (b >= -eps and gm >= -eps and b + gm <= lim):
-                    continue
+                hu = add(ou, mul(t, du, fx), fx)
+                hv = add(ov, mul(t, dv, fx), fx)
+                b = add(add(leaf_f[e, 0], mul(leaf_f[e, 2], hu, fx), fx), mul(leaf_f[e, 3], hv, fx), fx)
+                gm = add(add(leaf_f[e, 1], mul(leaf_f[e, 4], hu, fx), fx), mul(leaf_f[e, 5], hv, fx), fx)
+                if not (b >= -eps and gm >= -eps and add(b, gm, fx) <= lim):
+                    # error correction (module docstring): only for the tests that fail
+                    eb = min(max(eps, bary_err * (abs(leaf_f[e, 0]) + abs(leaf_f[e, 2] * hu)
+                                                  + abs(leaf_f[e, 3] * hv))), cap)
+                    eg = min(max(eps, bary_err * (abs(leaf_f[e, 1]) + abs(leaf_f[e, 4] * hu)
+                                                  + abs(leaf_f[e, 5] * hv))), cap)
+                    if not (b >= -eb and gm >= -eg and add(b, gm, fx) <= ft(1.0) + eb + eg):
+                        continue
                 if t < best_t or (t == best_t and best_prim >= 0 and
                                   inside_score(b, gm) > inside_score(best_b, best_g)):
                     best_t = t

@@ -127,7 +127,7 @@ def test_bad_framebuffer_and_resolution_end_the_frame_with_an_error():
     assert hal.read_field(CONTROL, "end") == 1 and hal.read_field(SIMX, "error_code") == 8
 
 
-@pytest.mark.parametrize("code", [2, 3, 7, 15])
+@pytest.mark.parametrize("code", [4, 7, 15])   # 0..3 are f24, f64, f24x, f32
 def test_unimplemented_variants_answer_bad_register_value(code):
     dev, hal = device_hal()
     hal.write32(SIMX.addr("variant"), code)

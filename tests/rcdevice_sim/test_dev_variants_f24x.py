@@ -12,7 +12,6 @@ from __future__ import annotations
 import re
 
 import numpy as np
-import pytest
 from numba import njit
 
 from rchal.spec.numformats import f24_decode_array, f24_encode_array, f24_quantize_array
