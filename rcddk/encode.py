@@ -58,7 +58,8 @@ def wald_coefficients(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     nk = n[idx, k]
     ok = nk != 0
     inv = np.zeros_like(nk)
-    inv[ok] = np.float32(1.0) / nk[ok].astype(np.float32)
+    with np.errstate(over="ignore"):    # |nk| beyond float32 (vertices near 2^64): 1/inf = 0
+        inv[ok] = np.float32(1.0) / nk[ok].astype(np.float32)
     inv = inv.astype(np.float32).astype(np.float64)
     nu = n[idx, u] * inv
     nv = n[idx, w] * inv

@@ -151,3 +151,14 @@ def test_the_transport_names_the_precision():
     hal.transport.precision = "f32"
     assert Driver(hal, 8, 8).precision == "f32"
     assert hal.read_field(SIMX, "variant") == 3
+
+
+def test_huge_triangles_encode_without_overflow_warnings():
+    import warnings
+    tris = TriangleSet(TRI * np.float32(2.0 ** 64))
+    from rcddk.encode import triangle_records, triangle_records_f32
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        a = triangle_records(tris)
+        b = triangle_records_f32(tris)
+    assert a.shape == (1, 8) and b.shape == (1, 10)
