@@ -83,18 +83,13 @@ def test_degenerate_triangles_change_nothing(variant):
     assert np.array_equal(img, ref)
 
 
-NEEDLE_HW_MIN = {"f24": 0.0, "f24x": 0.0}
-"""Share of the needle's pixels the hardware variants show (documented, see the test)."""
-
-
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_needle_triangles(variant):
     """Bound: needles 1.8 units long and 1e-4 wide at their base (aspect 1.8e4, a few percent
-    of a pixel), their axes on rows of pixel centres: f32 and f64 show at least 90% of the
-    pixel centres along each axis (the apex pixels may be lost). The hardware variants store
-    the needle's Wald coefficients (1 / width scale) in f24, whose truncation shifts the
-    edges by more than the needle's width: there a needle may vanish (hardware behaviour,
-    the share they show is only required to be in [0, 1] and the frame to finish)."""
+    of a pixel), their axes on rows of pixel centres: every variant shows at least 90% of
+    the pixel centres along each axis (the apex pixels may be lost; measured: f32 and f64
+    100%, f24 at least 97.7%, f24x 90.9% -- the f24 records of a needle have coefficients of
+    1e4 whose truncation the error correction must absorb)."""
     w, h = 64, 16
     cam = look((0, 0, 3), (0, 0, 0), w, h, fov_y=12.0)
     d = pixel_rays(cam, w, h)
@@ -107,11 +102,8 @@ def test_needle_triangles(variant):
         spans.append((x > -0.85) & (x < 0.85))
     img, _ = render(variant, np.array(tris), w, h, cam, materials=GREY, lights=AMBIENT_ONLY,
                     shadow=False, background=GREEN)
-    shown = np.mean([(~is_background(img[r]))[span].mean() for r, span in zip(rows, spans)])
-    if variant in HARDWARE:
-        assert 0.0 <= shown <= 1.0
-    else:
-        assert shown >= 0.9, shown
+    shown = [(~is_background(img[r]))[span].mean() for r, span in zip(rows, spans)]
+    assert min(shown) >= 0.9, shown
 
 
 def inscribed_rays(cam, w, h, center, radius):
