@@ -13,9 +13,12 @@ Does not model: super sampling, adaptive rendering, stereo, per-core scheduling.
 Choices: the screen is cut into 16x16 tiles processed in parallel (prange, handed out
 TILE_CHUNK at a time, the GIL released); each tile keeps its own counters and scratch
 arrays, so the parallel loop shares nothing but the framebuffer; one kernel call per tile
-(trace_tile) runs the per-pixel state machine, and a ray that misses every group box (the
-test closest_hit starts with) is a miss without the traversal call. (1 - max S) is clamped at 0 so that a strong highlight cannot make the
-transmitted weight negative. A pixel traces at most MAX_RAYS rays (the stack and the depth
+(trace_tile) first traces the tile's primary rays in packets of 4 x 4 (units/packets: the
+hits, counts and errors of closest_hit ray by ray, found with one node visit per packet;
+measured 1.4x faster per frame on bench/trace.py), then runs the per-pixel state machine,
+where a secondary ray that misses every group box (the test closest_hit starts with) is a
+miss without the traversal call. (1 - max S) is clamped at 0 so that a strong highlight
+cannot make the transmitted weight negative. A pixel traces at most MAX_RAYS rays (the stack and the depth
 limit already bound it; this is a belt). The first error of a tile and the pixel it came
 from are kept in the tile's counters. Every float is the variant's type: the kernels are
 compiled once per dtype of the arrays passed in (float32 for f24 and f32, float64 for f64
@@ -42,7 +45,7 @@ from .units.jit import helper, kernel
 
 from .units.framebuffer import to_byte
 from .units.hitpoint import hit_position, mapped_normal, surface
-from .units.raygen import primary_direction, reciprocal
+from .units.raygen import reciprocal
 from .units.secondary import RAY_STACK, SF_COLS, SI_COLS, SI_DEPTH, SI_EXCLUDE, SI_KIND, S_D, \
     S_O, S_T, S_W, max3, offset_origin, push, reflect, refract
 from .units.shading import L_TYPE, M_AMB, M_DIFF, M_REFL, M_RIDX, M_SPEC, M_TRANS, \
@@ -51,8 +54,8 @@ from .units.shadow import FLAG_TEXTURE_ONLY, transmittance
 from .units.texture import SLOT_DIFFUSE, SLOT_NORMAL, TT_ENABLE, bilinear, nearest, select_level
 from .units.traversal import G_GROUPS, G_INFO_LOD, G_INFO_N, G_INFO_UV, G_LEAF_F, G_LEAF_I, \
     G_NODES_F, G_NODES_I, G_TRI_FLAGS, G_TRI_MAT, STACK, box_interval, closest_hit
+from .units.packets import LANES, PACKET_STACK, PF_ROWS, SK_ROWS, TILE, primary_hits
 
-TILE = 16
 TILE_CHUNK = 4
 """Tiles a thread takes at a time (dynamic scheduling: a core shared with another process
 must not hold up the frame with a fixed half of the tiles)."""
@@ -271,8 +274,12 @@ def _load(v, row_o, row_d, row_w):
 
 @kernel
 def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk_t1, sf, si,
-               counters, fx, tex):
-    """Trace the pixels of tile (tx, ty) into ``fb``; one call per tile, a loop per pixel."""
+               pk, counters, fx, tex):
+    """Trace the pixels of tile (tx, ty) into ``fb``; one call per tile, a loop per pixel.
+
+    The primary rays are traced first, in packets (units/packets; ``pk``: their scratch and
+    the per-pixel results), the other rays of each pixel one by one.
+    """
     ft = cam.dtype.type
     top = ip[IP_UNITS] & UNIT_TOP_LEVEL
     groups, node_f, node_i, leaf_f, leaf_i = geo[G_GROUPS], geo[G_NODES_F], geo[G_NODES_I], \
@@ -287,6 +294,10 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
     tmin = fp[FP_TMIN]
     tmax = ft(T_MAX)
     o, d, w, col = v[V_O], v[V_D], v[V_W], v[V_COL]
+    pf, sk_n, sk_f, res_f, res_i = pk
+    primary_hits(tx, ty, width, height, cam, tmin, tmax, groups, node_f, node_i, leaf_f, leaf_i,
+                 watchdog, pf, sk_n, sk_f, v, stk_n, stk_t0, stk_t1, res_f, res_i, counters, fx,
+                 top, fp[FP_BARY_ERR])
     for yy in range(TILE):
         y = ty * TILE + yy
         if y >= height:
@@ -296,12 +307,14 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
             if x >= width:
                 break
             counters[C_PIXELS] += 1
-            # the ray state machine of one pixel
+            # the ray state machine of one pixel; the primary ray's direction and hit are the
+            # packet's (units/packets computed them with raygen and closest_hit)
+            k = yy * TILE + xx
             for c in range(3):
                 col[c] = ft(0.0)
                 w[c] = ft(1.0)
                 o[c] = cam[c]
-            primary_direction(cam, x, y, d, fx)
+                d[c] = res_f[k, 3 + c]
             # typed int64 from the start: a literal first value (Literal[int](0)) would make
             # numba compile closest_hit and shade_hit once more for it (~20 s of a cold start)
             depth = np.int64(0)
@@ -312,16 +325,22 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
             err = 0
             for _ray in range(MAX_RAYS):
                 counters[C_RAY + kind] += 1
-                reciprocal(d, v[V_INV], fx)
-                # the group boxes first, here: a ray that misses them all (most of a frame's
-                # background) is a miss without the call (closest_hit would find the same)
-                boxed = False
-                for gi in range(groups.shape[0] if top else min(groups.shape[0], 1)):
-                    if box_interval(o, v[V_INV], groups, gi, tmin, tmax, fx)[2]:
-                        boxed = True
-                        break
                 prim = -1
                 t = b = g = ft(0.0)
+                boxed = False
+                if _ray == 0:  # the primary ray: its hit is the packet's
+                    prim = res_i[k, 0]
+                    t, b, g = res_f[k, 0], res_f[k, 1], res_f[k, 2]
+                    if res_i[k, 1] and not err:
+                        err = res_i[k, 1]
+                else:
+                    reciprocal(d, v[V_INV], fx)
+                    # the group boxes first, here: a ray that misses them all is a miss
+                    # without the call (closest_hit would find the same)
+                    for gi in range(groups.shape[0] if top else min(groups.shape[0], 1)):
+                        if box_interval(o, v[V_INV], groups, gi, tmin, tmax, fx)[2]:
+                            boxed = True
+                            break
                 if boxed:
                     prim, t, b, g, e = closest_hit(v, tmin, tmax, exclude, groups, node_f, node_i,
                                                    leaf_f, leaf_i, watchdog, stk_n, stk_t0,
@@ -401,8 +420,11 @@ def render_tiles(cam, fp, ip, geo, shade, fb, tile_counters, fx, tex):
         stk_t1 = np.empty(STACK, dtype=cam.dtype)
         sf = np.empty((RAY_STACK, SF_COLS), dtype=cam.dtype)
         si = np.empty((RAY_STACK, SI_COLS), dtype=np.int64)
+        pk = (np.empty(PF_ROWS * LANES, dtype=cam.dtype), np.empty(PACKET_STACK, dtype=np.int64),
+              np.empty((PACKET_STACK, SK_ROWS * LANES), dtype=cam.dtype),
+              np.empty((TILE * TILE, 6), dtype=cam.dtype), np.empty((TILE * TILE, 2), dtype=np.int64))
         trace_tile(tile % tiles_x, tile // tiles_x, cam, fp, ip, geo, shade, fb, v, texel, stk_n,
-                   stk_t0, stk_t1, sf, si, tile_counters[tile], fx, tex)
+                   stk_t0, stk_t1, sf, si, pk, tile_counters[tile], fx, tex)
 
 
 def render_frame(cam, fp, ip, geo, shade, fb, tile_counters, fx=None, tex=1) -> None:
