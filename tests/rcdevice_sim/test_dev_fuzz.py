@@ -4,8 +4,9 @@ Small memories (256 KiB) and 16x16 frames keep it fast. Images are random words 
 bias towards small values, so that node, list and primitive indices often land inside
 memory and the walk goes deep before it meets something malformed; registers are random
 words over every block the frame latches. Each frame must end with END set, no exception,
-an error code from the table (or none), and no NaN-derived garbage: nothing is written
-outside the framebuffer's range.
+within FRAME_LIMIT_S (a frame over it is timed once more: numba compiles a variant's kernels
+in the first frame that needs them), an error code from the table (or none), and no
+NaN-derived garbage: nothing is written outside the framebuffer's range.
 """
 from __future__ import annotations
 
@@ -82,7 +83,14 @@ def test_random_images_and_registers_always_end_the_frame():
         ctl[CONTROL.field("start").word] |= 1 << CONTROL.field("start").lsb
         t = time.perf_counter()
         hal.write_block(CONTROL, ctl)
-        worst = max(worst, time.perf_counter() - t)
+        dt = time.perf_counter() - t
+        if dt > FRAME_LIMIT_S:
+            # the first frame of a variant (or of the texture unit) on a cold numba cache
+            # includes its compile: the same frame again is the frame's own time
+            t = time.perf_counter()
+            hal.write_block(CONTROL, ctl)
+            dt = time.perf_counter() - t
+        worst = max(worst, dt)
         assert hal.read_field(CONTROL, "end") == 1, i
         code = int(hal.read_field(SIMX, "error_code"))
         assert code in SIMX_ERRORS, (i, code)
