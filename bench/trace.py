@@ -17,10 +17,13 @@ best of several frames (the box may be shared: the load average is printed with 
 
     NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.trace [--quick]
 
-Measured (2 shared vCPUs, load 0.8-1.0): device f24 29-44 ms per frame over five runs
-(8.8-13.3 Mrays/s, ratio to Embree in 2 processes 0.40-0.51; 90-120 ms and 0.14-0.24 before
-the perf commits from 3a242fa on); one thread of the kernel alone 55 ms CPU (84 before); cold
-first frame f24 21-26 s, f64 17-22 s (47 s and 35 s before); cached 0.08 s.
+Measured (2 shared vCPUs, load 0.7-1.0), with the primary rays in packets (units/packets,
+since dec1aab): device f24 22.9-24.8 ms per frame over six runs (15.5-16.8 Mrays/s, ratio to
+Embree in 2 processes 0.58-0.67, to one Embree thread 1.09-1.13); one thread of the frame
+44-47 ms (66 ms before the packets); 4 shadowed lights 4.9 Mpixels/s, 8.4 Mrays/s; cold first
+frame f24 28 s, f64 27 s (the packet kernel added about 5 s each), cached 0.05 s. Before the
+packets: 29-44 ms, ratio 0.40-0.51 (90-120 ms and 0.14-0.24 before the perf commits from
+3a242fa on).
 """
 from __future__ import annotations
 
