@@ -57,16 +57,17 @@ PRIM_EXACT = 1 << 24
 
 # rows of the lane state (flags are 0 or 1; the closest primitive is held as a float)
 R_O, R_D, R_INV = 0, 3, 6
-R_T0, R_T1, R_BT, R_BB, R_BG, R_BP, R_HIT, R_ACT, R_DONE, R_NEAR, R_TP, R_F0, R_F1, R_FACT, \
-    R_VALID = range(9, 24)
-PF_ROWS = 24
+R_T0, R_T1, R_BT, R_BB, R_BG, R_BP, R_HIT, R_ACT, R_DONE, R_F0, R_F1, R_FACT, R_VALID = \
+    range(9, 22)
+PF_ROWS = 22
 SK_ROWS = 3
 """A stack entry: the far child's t0, t1 and lane flags (rows R_F0, R_F1, R_FACT)."""
 
 
 @helper
 def _visit(pf):
-    """Each active lane's early exit at a node visit; the number of lanes still active."""
+    """Each active lane's early exit at a node visit (5.4: "t_hit <= t0", the lane is then
+    done with the group); the number of lanes still active."""
     ft = pf.dtype.type
     n = 0
     for j in range(LANES):
@@ -81,17 +82,22 @@ def _visit(pf):
 
 @helper
 def _step(pf, s, axis, fx):
-    """The node step of 5.4 in every lane, on split ``s`` of axis ``axis`` (a constant at each
-    call): rows R_NEAR / R_TP (lanes to the near child, their t1) and R_FACT / R_F0 / R_F1
-    (lanes to the far child, its interval). Returns (lanes whose near child is the left one,
-    lanes to the near child, lanes to the far child)."""
+    """The visit (as _visit) and the node step of 5.4 in every lane, on split ``s`` of axis
+    ``axis`` (a constant at each call). Leaves rows R_ACT / R_T1 as the near child's (its
+    lanes, their t1) and R_FACT / R_F0 / R_F1 as the far child's (its lanes, their
+    interval). Returns (active lanes, those whose near child is the left one, lanes to the
+    near child, lanes to the far child)."""
     ft = pf.dtype.type
     tol = ft(ULP5)
+    n_act = 0
     n_left = 0
     n_near = 0
     n_far = 0
     for j in range(LANES):
         act = pf[R_ACT * LANES + j] != 0
+        term = act & (pf[R_HIT * LANES + j] != 0) & (pf[R_BT * LANES + j] <= pf[R_T0 * LANES + j])
+        pf[R_DONE * LANES + j] = ft(1.0) if term else pf[R_DONE * LANES + j]
+        act = act & (not term)
         oa = pf[(R_O + axis) * LANES + j]
         left = (oa < s) | ((oa == s) & (pf[(R_D + axis) * LANES + j] <= 0))
         tp = mul(sub(s, oa, fx), pf[(R_INV + axis) * LANES + j], fx)
@@ -102,15 +108,16 @@ def _step(pf, s, axis, fx):
         case_c = not (case_a | case_b)
         go_near = act & (not case_b)
         go_far = act & (case_b | (case_c & (tp < pf[R_BT * LANES + j])))
-        pf[R_NEAR * LANES + j] = ft(1.0) if go_near else ft(0.0)
-        pf[R_TP * LANES + j] = tp if case_c else t1
+        pf[R_ACT * LANES + j] = ft(1.0) if go_near else ft(0.0)
+        pf[R_T1 * LANES + j] = tp if case_c else t1
         pf[R_F0 * LANES + j] = max(t0, tp) if case_c else t0
         pf[R_F1 * LANES + j] = t1
         pf[R_FACT * LANES + j] = ft(1.0) if go_far else ft(0.0)
+        n_act += act
         n_left += act & left
         n_near += go_near
         n_far += go_far
-    return n_left, n_near, n_far
+    return n_act, n_left, n_near, n_far
 
 
 @helper
@@ -210,43 +217,43 @@ def _walk(pf, sk_n, sk_f, tmin, tmax, groups, node_f, node_i, leaf_f, leaf_i, wa
         node = np.uint64(np.int64(groups[g, 6]))
         sp = 0
         while True:
-            n_act = _visit(pf)
+            n2 = node + node
+            meta = np.uint64(node_i[n2 + one_u])
+            axis = meta & np.uint64(7)
+            if axis < np.uint64(3):
+                s = node_f[n2]
+                if axis == np.uint64(0):
+                    n_act, n_left, n_near, n_far = _step(pf, s, 0, fx)
+                elif axis == np.uint64(1):
+                    n_act, n_left, n_near, n_far = _step(pf, s, 1, fx)
+                else:
+                    n_act, n_left, n_near, n_far = _step(pf, s, 2, fx)
+            else:
+                n_act = _visit(pf)
             if n_act:
                 steps += 1
                 if steps > watchdog:
                     return n_nodes, n_tris, False
                 n_nodes += n_act
-                n2 = node + node
-                meta = np.uint64(node_i[n2 + one_u])
-                axis = meta & np.uint64(7)
                 if axis < np.uint64(3):
-                    if sp >= PACKET_STACK:
-                        return n_nodes, n_tris, False
-                    s = node_f[n2]
-                    if axis == np.uint64(0):
-                        n_left, n_near, n_far = _step(pf, s, 0, fx)
-                    elif axis == np.uint64(1):
-                        n_left, n_near, n_far = _step(pf, s, 1, fx)
-                    else:
-                        n_left, n_near, n_far = _step(pf, s, 2, fx)
                     if n_left != 0 and n_left != n_act:
                         return n_nodes, n_tris, False
                     lo_node = node + one_u
                     hi_node = meta >> np.uint64(3)
                     if n_near:
                         if n_far:
+                            if sp >= PACKET_STACK:
+                                return n_nodes, n_tris, False
                             sk_n[sp] = np.int64(lo_node if n_left == 0 else hi_node)
                             for r in range(SK_ROWS * LANES):
                                 sk_f[sp, r] = pf[R_F0 * LANES + r]
                             sp += 1
-                        for j in range(LANES):
-                            pf[R_ACT * LANES + j] = pf[R_NEAR * LANES + j]
-                            pf[R_T1 * LANES + j] = pf[R_TP * LANES + j]
                         node = hi_node if n_left == 0 else lo_node
                     else:
                         for j in range(LANES):
                             pf[R_ACT * LANES + j] = pf[R_FACT * LANES + j]
                             pf[R_T0 * LANES + j] = pf[R_F0 * LANES + j]
+                            pf[R_T1 * LANES + j] = pf[R_F1 * LANES + j]
                         node = lo_node if n_left == 0 else hi_node
                     continue
                 # a leaf (5.5): every list entry against every active lane
