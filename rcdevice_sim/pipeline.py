@@ -298,6 +298,11 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
     primary_hits(tx, ty, width, height, cam, tmin, tmax, groups, node_f, node_i, leaf_f, leaf_i,
                  watchdog, pf, sk_n, sk_f, v, stk_n, stk_t0, stk_t1, res_f, res_i, counters, fx,
                  top, fp[FP_BARY_ERR])
+    # a primary miss is the background (the state machine below would find the same word)
+    bg = fp[FP_BG:FP_BG + 3]
+    bg_word = (np.uint32(to_byte(bg[0])) << s0) | (np.uint32(to_byte(bg[1])) << s1) | \
+        (np.uint32(to_byte(bg[2])) << s2)
+    bg_nan = bg[0] != bg[0] or bg[1] != bg[1] or bg[2] != bg[2]
     for yy in range(TILE):
         y = ty * TILE + yy
         if y >= height:
@@ -310,6 +315,12 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
             # the ray state machine of one pixel; the primary ray's direction and hit are the
             # packet's (units/packets computed them with raygen and closest_hit)
             k = yy * TILE + xx
+            if res_i[k, 0] < 0 and res_i[k, 1] == 0:
+                counters[C_RAY + KIND_PRIMARY] += 1
+                if bg_nan:
+                    counters[C_NAN] += 1
+                fb[y * stride + x] = bg_word
+                continue
             for c in range(3):
                 col[c] = ft(0.0)
                 w[c] = ft(1.0)
