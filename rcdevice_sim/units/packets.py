@@ -22,9 +22,10 @@ large to be held exactly in the lane state's float type (2^24). Pixels outside t
 are inactive lanes.
 Speed: the lane loops compute both sides of every decision and select (no branch per lane),
 with each lane's state in one flat array at constant offsets (row * LANES + lane). The rows
-that depend on an axis are reached through one call per axis value with the axis a
-constant, which LLVM inlines and folds: it cannot vectorise loads at a run-time row against
-stores to the fixed rows. So LLVM turns most lane loops into SIMD operations, and a node or
+that depend on an axis are reached through one call per axis value with the axis a literal
+constant (numba compiles a version per value; LLVM cannot vectorise loads at a run-time row
+against stores to the fixed rows, and an np.int64 axis, one version, made the pass 3x
+slower). So LLVM turns most lane loops into SIMD operations, and a node or
 a triangle record is read once per packet. The operations and their order are
 closest_hit's, and IEEE arithmetic is the same in a SIMD lane, so the hits are identical.
 Measured on bench/trace.py's sphere (one thread, the primary rays of every tile): 4 x 2
