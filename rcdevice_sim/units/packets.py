@@ -65,17 +65,24 @@ SK_ROWS = 3
 """A stack entry: the far child's t0, t1 and lane flags (rows R_F0, R_F1, R_FACT)."""
 
 
+@njit(cache=True, inline="always")
+def _lane_visit(pf, j):
+    """Lane ``j``'s early exit at a node visit (5.4: "t_hit <= t0", the lane is then done
+    with the group): whether it stays active (written to R_ACT later by the caller)."""
+    ft = pf.dtype.type
+    act = pf[R_ACT * LANES + j] != 0
+    term = act & (pf[R_HIT * LANES + j] != 0) & (pf[R_BT * LANES + j] <= pf[R_T0 * LANES + j])
+    pf[R_DONE * LANES + j] = ft(1.0) if term else pf[R_DONE * LANES + j]
+    return act & (not term)
+
+
 @helper
 def _visit(pf):
-    """Each active lane's early exit at a node visit (5.4: "t_hit <= t0", the lane is then
-    done with the group); the number of lanes still active."""
+    """The visit of a leaf in every lane; the number of lanes still active."""
     ft = pf.dtype.type
     n = 0
     for j in range(LANES):
-        act = pf[R_ACT * LANES + j] != 0
-        term = act & (pf[R_HIT * LANES + j] != 0) & (pf[R_BT * LANES + j] <= pf[R_T0 * LANES + j])
-        pf[R_DONE * LANES + j] = ft(1.0) if term else pf[R_DONE * LANES + j]
-        act = act & (not term)
+        act = _lane_visit(pf, j)
         pf[R_ACT * LANES + j] = ft(1.0) if act else ft(0.0)
         n += act
     return n
@@ -83,7 +90,7 @@ def _visit(pf):
 
 @helper
 def _step(pf, s, axis, fx):
-    """The visit (as _visit) and the node step of 5.4 in every lane, on split ``s`` of axis
+    """The visit and the node step of 5.4 in every lane, on split ``s`` of axis
     ``axis`` (a constant at each call). Leaves rows R_ACT / R_T1 as the near child's (its
     lanes, their t1) and R_FACT / R_F0 / R_F1 as the far child's (its lanes, their
     interval). Returns (active lanes, those whose near child is the left one, lanes to the
@@ -95,10 +102,7 @@ def _step(pf, s, axis, fx):
     n_near = 0
     n_far = 0
     for j in range(LANES):
-        act = pf[R_ACT * LANES + j] != 0
-        term = act & (pf[R_HIT * LANES + j] != 0) & (pf[R_BT * LANES + j] <= pf[R_T0 * LANES + j])
-        pf[R_DONE * LANES + j] = ft(1.0) if term else pf[R_DONE * LANES + j]
-        act = act & (not term)
+        act = _lane_visit(pf, j)
         oa = pf[(R_O + axis) * LANES + j]
         left = (oa < s) | ((oa == s) & (pf[(R_D + axis) * LANES + j] <= 0))
         tp = mul(sub(s, oa, fx), pf[(R_INV + axis) * LANES + j], fx)
