@@ -5,9 +5,10 @@ Moller-Trumbore in test_dev_units): for every pixel the same primitive, distance
 barycentrics and error bit for bit, and the same node-step and triangle-test counts for the
 tile. The scenes come from the driver (its SAH tree), the frame's arrays from the device
 (render_frame's arguments, captured). Cases: random triangle soups seen from random eyes in
-f24 and f64, an eye on a split plane (the lanes disagree on the near child: the packets
-there trace their rays alone), a tiny watchdog (every packet falls back and the rays report
-error 5), a static and a dynamic group (the top level), partial tiles.
+every variant (f24, f64, f32 records, f24x arithmetic), an eye on a split plane (the lanes
+disagree on the near child: the packets there trace their rays alone), a tiny watchdog
+(every packet falls back and the rays report error 5), a static and a dynamic group (the top
+level), partial tiles.
 """
 from __future__ import annotations
 
@@ -106,8 +107,8 @@ def assert_same(pk_res, pk_cnt, ref_res, ref_cnt):
     assert pk_cnt[P.C_NODES] == ref_cnt[P.C_NODES] and pk_cnt[P.C_TRIS] == ref_cnt[P.C_TRIS]
 
 
-@pytest.mark.parametrize("precision", ["f24", "f64"])
-@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("precision,seed", [("f24", s) for s in range(4)] + [("f64", s) for s in range(4)]
+                         + [("f32", 0), ("f32", 1), ("f24x", 0), ("f24x", 1)])
 def test_packets_find_the_hits_of_the_single_ray_walk(monkeypatch, precision, seed):
     rng = np.random.default_rng(seed)
     eye = rng.uniform(-1, 1, 3) + np.array([0.0, 0.0, 4.0])
