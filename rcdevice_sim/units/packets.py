@@ -41,7 +41,7 @@ from numba import njit
 
 from .f24x import add, div, mul, sub
 from .jit import helper
-from .raygen import primary_direction, reciprocal
+from .raygen import inverse, pixel_direction
 from .traversal import BARY_CAP, BARY_EPS, C_NODES, C_TRIS, LEAF_AXIS, LEAF_PRIM, ULP5, \
     closest_hit, inside_score
 
@@ -311,25 +311,29 @@ def primary_hits(tx, ty, width, height, cam, tmin, tmax, groups, node_f, node_i,
     """
     ft = pf.dtype.type
     alone = 0
+    # the camera's values as a tuple: no load in the lane loop below, which then vectorises
+    cv = (cam[0], cam[1], cam[2], cam[3], cam[4], cam[5], cam[6], cam[7], cam[8], cam[9],
+          cam[10], cam[11], cam[12], cam[13], cam[14], cam[15], cam[16])
     for py in range(0, TILE, PACKET_H):
         for px in range(0, TILE, PACKET_W):
             n_valid = 0
             for j in range(LANES):
+                # the primary ray of the lane's pixel (units/raygen)
                 x = tx * TILE + px + j % PACKET_W
                 y = ty * TILE + py + j // PACKET_W
-                valid = x < width and y < height
+                valid = (x < width) & (y < height)
+                d0, d1, d2 = pixel_direction(cv, x, y, fx)
                 pf[R_VALID * LANES + j] = ft(1.0) if valid else ft(0.0)
-                for c in range(3):
-                    pf[(R_O + c) * LANES + j] = cam[c]
-                    pf[(R_D + c) * LANES + j] = ft(0.0)
-                    pf[(R_INV + c) * LANES + j] = ft(1.0)
-                if valid:
-                    n_valid += 1
-                    primary_direction(cam, x, y, ray[1], fx)
-                    reciprocal(ray[1], ray[2], fx)
-                    for c in range(3):
-                        pf[(R_D + c) * LANES + j] = ray[1, c]
-                        pf[(R_INV + c) * LANES + j] = ray[2, c]
+                pf[R_O * LANES + j] = cv[0]
+                pf[(R_O + 1) * LANES + j] = cv[1]
+                pf[(R_O + 2) * LANES + j] = cv[2]
+                pf[R_D * LANES + j] = d0
+                pf[(R_D + 1) * LANES + j] = d1
+                pf[(R_D + 2) * LANES + j] = d2
+                pf[R_INV * LANES + j] = inverse(d0, fx)
+                pf[(R_INV + 1) * LANES + j] = inverse(d1, fx)
+                pf[(R_INV + 2) * LANES + j] = inverse(d2, fx)
+                n_valid += valid
             if n_valid == 0:
                 continue
             nodes, tris, exact = _walk(pf, sk_n, sk_f, tmin, tmax, groups, node_f, node_i, leaf_f,

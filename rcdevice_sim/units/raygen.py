@@ -20,29 +20,47 @@ INV_ZERO = 3.6893206672442393e19
 
 
 @helper
-def primary_direction(cam, x, y, out, fx=None):
-    """Write the normalised direction of pixel (x, y) into ``out`` (3,).
+def pixel_direction(cam, x, y, fx=None):
+    """The normalised direction of pixel (x, y) as three values.
 
-    ``cam`` holds eye(3), basis0(3), basis1(3), basis2(3), distance, pixel_size(2), start(2).
+    ``cam`` (an array, or a tuple of its values) holds eye(3), basis0(3), basis1(3),
+    basis2(3), distance, pixel_size(2), start(2). Written without a branch (the
+    normalisation is selected), so that a loop over pixels vectorises.
     """
-    ft = cam.dtype.type
+    ft = type(cam[12])
+    one = ft(1.0)
     dx = add(cam[15], mul(ft(x), cam[13], fx), fx)
     dy = add(cam[16], mul(ft(y), cam[14], fx), fx)
     dz = -cam[12]
-    for i in range(3):
-        out[i] = add(add(mul(cam[3 + i], dx, fx), mul(cam[6 + i], dy, fx), fx), mul(cam[9 + i], dz, fx), fx)
-    n = sqrt(dot3(out, out, fx), fx)
-    if n > 0:
-        for i in range(3):
-            out[i] = div(out[i], n, fx)
+    d0 = add(add(mul(cam[3], dx, fx), mul(cam[6], dy, fx), fx), mul(cam[9], dz, fx), fx)
+    d1 = add(add(mul(cam[4], dx, fx), mul(cam[7], dy, fx), fx), mul(cam[10], dz, fx), fx)
+    d2 = add(add(mul(cam[5], dx, fx), mul(cam[8], dy, fx), fx), mul(cam[11], dz, fx), fx)
+    d = (d0, d1, d2)
+    n = sqrt(dot3(d, d, fx), fx)
+    pos = n > 0
+    nn = n if pos else one
+    return (div(d0, nn, fx) if pos else d0, div(d1, nn, fx) if pos else d1,
+            div(d2, nn, fx) if pos else d2)
+
+
+@helper
+def primary_direction(cam, x, y, out, fx=None):
+    """Write the normalised direction of pixel (x, y) into ``out`` (3,): pixel_direction."""
+    out[0], out[1], out[2] = pixel_direction(cam, x, y, fx)
+
+
+@helper
+def inverse(x, fx=None):
+    """The reciprocal of one direction component; 0 maps to the signed f24 maximum.
+    Without a branch (selected), as pixel_direction."""
+    ft = type(x)
+    nonzero = x != 0
+    r = div(ft(1.0), x if nonzero else ft(1.0), fx)
+    return r if nonzero else (ft(-INV_ZERO) if np.signbit(x) else ft(INV_ZERO))
 
 
 @helper
 def reciprocal(d, out, fx=None):
-    """Per-axis reciprocal of a direction; 0 maps to the signed f24 maximum."""
-    ft = out.dtype.type
+    """Per-axis reciprocal of a direction (inverse of each component) into ``out``."""
     for i in range(3):
-        if d[i] != 0:
-            out[i] = div(ft(1.0), d[i], fx)
-        else:
-            out[i] = INV_ZERO if not np.signbit(d[i]) else -INV_ZERO
+        out[i] = inverse(d[i], fx)
