@@ -234,7 +234,9 @@ def option_words(cam: Camera, opts, light_count: int) -> np.ndarray:
     vals.update(shadow=int(opts.shadow), color_shadow=int(opts.color_shadow), lod=int(opts.lod),
                 normal_map=1, light_number=light_count,
                 ray_bounce=max(0, min(14, int(opts.ray_bounce))),
-                threshold_weight=opts.threshold_weight)
+                threshold_weight=opts.threshold_weight,
+                super_sampling=int(opts.super_sampling), adaptive_render=int(opts.adaptive_render),
+                adaptive_size=max(0, min(63, int(opts.adaptive_size))))
     return OPTION.pack(vals)
 
 

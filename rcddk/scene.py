@@ -148,4 +148,7 @@ class Options:
     ray_bounce: int = 10
     threshold_weight: float = 0.0
     background: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    super_sampling: bool = False
+    adaptive_render: bool = False
+    adaptive_size: int = 0
     extra: dict = field(default_factory=dict)
