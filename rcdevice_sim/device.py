@@ -24,6 +24,8 @@ ray_bounce > 0 and a used material reflects or transmits or a used texture has a
 transparent (alpha 0) texel -- and SIMX.units_used says which (bits SIMX_UNITS);
 SIMX.force_full runs every unit in the kernel with the texture unit. The image is the same
 either way; the counters of the units left out (shadow rays) differ.
+OPTION.super_sampling renders 2 x 2 samples per pixel and averages them (supersample.py);
+adaptive rendering is not modelled (every pixel is rendered).
 Does not model: interrupts (the DDK never enables them), sw_reset, cache_clear, multiple
 cores, the DMA engine.
 """
@@ -45,6 +47,7 @@ from .pipeline import (C_ERR, C_ERR_ADDR, C_NAN, C_NODES, C_PIXELS, C_RAY, C_TEX
                        IP_SHIFTS, IP_STRIDE, IP_W, IP_WATCHDOG, N_COUNTERS, N_FP, N_IP, TILE,
                        IP_UNITS, ALL_UNITS, render_frame)
 from .regfile import RegisterFile
+from . import supersample
 from .scene import MalformedImage, SceneDecoder, decode_lights, decode_materials
 from .texcache import TextureCache
 from .units.f24x import FX_ON
@@ -209,24 +212,39 @@ class Device:
         units = ALL_UNITS if regs.get(SIMX, "force_full") else self._units(
             scene, materials, lights, tex_table, tex_data, opt)
         regs.set(SIMX, "units_used", units)
+        # super sampling (supersample.py): the frame of the sample grid into scratch words
+        ss = bool(opt["super_sampling"])
+        if ss:
+            cam = supersample.sample_camera(cam)
+            rw, rh = supersample.FACTOR * w, supersample.FACTOR * h
+            rstride = rw
+            target = np.zeros(rw * rh, dtype=np.uint32)
+        else:
+            rw, rh, rstride = w, h, stride
+            target = self.mem.words[fb_addr // 4: fb_addr // 4 + fb_bytes // 4]
         ip = np.zeros(N_IP, dtype=np.int64)
         ip[IP_UNITS] = units
-        ip[IP_W], ip[IP_H], ip[IP_STRIDE] = w, h, stride
+        ip[IP_W], ip[IP_H], ip[IP_STRIDE] = rw, rh, rstride
         ip[IP_SHADOW], ip[IP_COLOR_SHADOW] = opt["shadow"], opt["color_shadow"]
         ip[IP_LOD], ip[IP_NORMAL_MAP] = opt["lod"], opt["normal_map"]
         ip[IP_BOUNCE], ip[IP_CAM_ATTEN] = opt["ray_bounce"], opt["camera_atten"]
         ip[IP_WATCHDOG] = int(regs.get(SIMX, "watchdog")) or DEFAULT_WATCHDOG
         ip[IP_SHIFTS:IP_SHIFTS + 3] = FRAMEBUFFER_PACKING[int(opt["rgba_mode"])][:3]
         shade = (materials.astype(ft), lights.astype(ft), transmit.astype(ft), tex_table, tex_data)
-        tiles = ((w + TILE - 1) // TILE) * ((h + TILE - 1) // TILE)
+        tiles = ((rw + TILE - 1) // TILE) * ((rh + TILE - 1) // TILE)
         tile_counters = np.zeros((tiles, N_COUNTERS), dtype=np.int64)
-        fb = self.mem.words[fb_addr // 4: fb_addr // 4 + fb_bytes // 4]
-        render_frame(cam, fp, ip, scene.kernel_tuple(ft), shade, fb, tile_counters, fx,
+        render_frame(cam, fp, ip, scene.kernel_tuple(ft), shade, target, tile_counters, fx,
                      1 if units & UNIT_TEXTURE else None)
+        if ss:
+            fb = np.lib.stride_tricks.as_strided(
+                self.mem.words[fb_addr // 4:], shape=(h, w), strides=(4 * stride, 4), writeable=True)
+            fb[:] = supersample.box_average(target, w, h, ip[IP_SHIFTS:IP_SHIFTS + 3])
         self.mem.generation[fb_addr >> 16:((fb_addr + fb_bytes - 1) >> 16) + 1] += 1
         errs = np.flatnonzero(tile_counters[:, C_ERR])
         if errs.size:
-            self._error(int(tile_counters[errs[0], C_ERR]), int(tile_counters[errs[0], C_ERR_ADDR]))
+            where = int(tile_counters[errs[0], C_ERR_ADDR])
+            self._error(int(tile_counters[errs[0], C_ERR]),
+                        supersample.sample_index_to_pixel(where, w) if ss else where)
         totals = tile_counters.sum(axis=0)
         if totals[C_NAN]:
             self._error(ERR_SATURATED, 0)

@@ -9,7 +9,8 @@ secondary rays (units/secondary) with the 4-entry per-pixel stack, then the pixe
 W * background (DESIGN 5, not the emulator's drop). Texture-only primitives (6.9
 [inferred]): pixel += W * (texel or diffuse), no light, shadow or secondary ray. Camera
 attenuation (6.11) on primary hits when OPTION.camera_atten is set.
-Does not model: super sampling, adaptive rendering, stereo, per-core scheduling.
+Does not model: adaptive rendering, stereo, per-core scheduling; super sampling is the
+device's (supersample.py: this kernel renders the sample grid).
 Choices: the screen is cut into 16x16 tiles processed in parallel (prange, handed out
 TILE_CHUNK at a time, the GIL released); each tile keeps its own counters and scratch
 arrays, so the parallel loop shares nothing but the framebuffer; one kernel call per tile
