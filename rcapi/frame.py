@@ -117,10 +117,12 @@ class DeviceSync:
 
 def _options(ctx) -> Options:
     o = ctx.options
+    ss, adaptive, size = o.rendering
     return Options(shadow=o.shadow, color_shadow=o.color_shadow, lod=o.lod,
                    ray_bounce=o.depth_bounce, threshold_weight=o.threshold_weight,
-                   background=tuple(o.clear_color[:3]),
-                   extra={"rendering": o.rendering, "clear_alpha": o.clear_color[3]})
+                   background=tuple(o.clear_color[:3]), super_sampling=bool(ss),
+                   adaptive_render=bool(adaptive), adaptive_size=size,
+                   extra={"clear_alpha": o.clear_color[3]})
 
 
 def finish(ctx) -> FrameRecord:

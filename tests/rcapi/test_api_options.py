@@ -70,7 +70,7 @@ def test_options_reach_the_driver(ctx):
     assert (o.shadow, o.color_shadow, o.lod, o.ray_bounce) == (False, True, False, 3)
     assert o.threshold_weight == pytest.approx(0.05)
     assert o.background == (1.0, 0.5, 0.0)
-    assert o.extra["rendering"] == (1, 1, 16)
+    assert (o.super_sampling, o.adaptive_render, o.adaptive_size) == (True, True, 16)
     np.testing.assert_allclose(rcGetFloatv(RC_COLOR_CLEAR_VALUE), [1, 0.5, 0, 1])
     rcHint(RC_MIPMAP_HINT, RC_FASTEST)
     rcHint(RC_RAYBOUNCE_THRESHOLD_HINT, RC_DONT_CARE)
