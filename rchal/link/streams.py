@@ -54,7 +54,9 @@ class SerialStream(ByteStream):
         while True:
             try:
                 data = self.port.read(max_bytes)
-            except (serial.SerialException, OSError) as e:
+            except (serial.SerialException, OSError, ValueError) as e:
+                # ValueError: pyserial's socket:// selects on a descriptor another thread
+                # closed meanwhile (-1), as the relay's other direction does on a pulled cable
                 raise StreamClosed(f"serial port {self.port.name}: {e}") from e
             left = deadline - time.monotonic()
             if data or left <= 0:

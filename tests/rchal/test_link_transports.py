@@ -80,6 +80,27 @@ def test_usb_url_names_libusb_or_the_device_it_looked_for() -> None:
         open_transport("usb://1209:0001")
 
 
+def test_a_socket_closed_by_another_thread_is_a_closed_stream_not_a_crash() -> None:
+    """The relay's race (a pulled cable): one direction's thread closes the socket that the
+    other's read is selecting on; pyserial's socket:// then raises ValueError (fd -1), which
+    the stream reports as StreamClosed, the end of that direction."""
+    import socket
+
+    import serial
+
+    from rchal.link.streams import SerialStream
+    with socket.socket() as srv:
+        srv.bind(("127.0.0.1", 0))
+        srv.listen(1)
+        port = serial.serial_for_url(f"socket://127.0.0.1:{srv.getsockname()[1]}", timeout=0)
+        peer, _ = srv.accept()
+        with peer:
+            stream = SerialStream(port)
+            port._socket.close()              # what the other thread's close does underneath
+            with pytest.raises(StreamClosed):
+                stream.read(16, 0.05)
+
+
 def test_link_options_reach_the_client(tmp_path) -> None:
     with usbsim_server(tmp_path) as path:
         client = open_transport(f"usbsim://{path}?timeout=7.5&reply_timeout=0.2&retries=2&max_payload=1024")
