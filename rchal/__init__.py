@@ -1,5 +1,8 @@
-"""rchal: the register map and memory formats (``rchal.spec``), the HAL and the transports."""
+"""rchal: the register map and memory formats (``rchal.spec``), the link's wire contract
+(``rchal.wire``), the HAL and the transports, one module per URL scheme (``rchal.transports``,
+found through ``rchal.registry``)."""
 from .hal import DeviceTimeout, Hal
+from .options import UrlError
 from .transport import LinkTimeout, Transport, TransportError
 from .url import open_transport
 
@@ -9,5 +12,5 @@ def open_hal(url: str | None = None) -> Hal:
     return Hal(open_transport(url))
 
 
-__all__ = ["DeviceTimeout", "Hal", "LinkTimeout", "Transport", "TransportError",
+__all__ = ["DeviceTimeout", "Hal", "LinkTimeout", "Transport", "TransportError", "UrlError",
            "open_hal", "open_transport"]

@@ -13,8 +13,8 @@ from typing import Callable
 import numpy as np
 
 # Declared with the wire format (both ends raise them); re-exported here for the host side.
-from .spec.link.errors import LinkTimeout, StreamClosed, TransportError
-from .spec.link.protocol import DeviceModel
+from .wire.errors import LinkTimeout, StreamClosed, TransportError
+from .wire.protocol import DeviceModel
 
 DEFAULT_TIMEOUT = 10.0
 """Seconds a transport waits for one answer before it gives up."""
@@ -30,6 +30,8 @@ class Transport(ABC):
     """A link to one device."""
 
     url: str = ""
+    precision: str | None = None
+    """The precision variant the URL asked for (``?precision=``), None when it named none."""
 
     @abstractmethod
     def read_regs(self, addr: int, count: int) -> np.ndarray:

@@ -1,46 +1,23 @@
 """Device selection by URL (DESIGN.md section 2): ``open_transport("inproc://")``.
 
-| URL | transport |
-|---|---|
-| ``inproc://[?precision=P&memory_mib=N]`` | the device model in this process |
-| ``serial://PATH[?baud=N]`` | the link protocol on a serial port or pty (pyserial) |
-| ``socket://HOST:PORT`` | the link protocol on TCP (pyserial's socket:// handler) |
-| ``usb://VID:PID`` | the link protocol on a USB board's bulk endpoints (pyusb, libusb-1.0), hex ids |
-| ``usbsim://PATH`` | the same pyusb code on a virtual USB device wired to a device server's socket |
-
-Every link URL also takes the LinkClient's options: ``timeout=S`` (seconds one request may
-take, keepalives included), ``reply_timeout=S`` (per transmission), ``retries=N`` and
-``max_payload=N``. Every URL takes ``precision=f24|f64|f24x|f32`` (DESIGN 6): it is kept on
-the transport as ``transport.precision`` (None when absent) and the driver writes it to the
-device's SIMX.variant, so it travels over any link; inproc:// also builds its device with
-it. A malformed URL, an unknown scheme or an unknown option is a ValueError
-that names the accepted forms.
+A URL is ``scheme://rest?name=value&...``. The scheme names a registered ``Scheme``
+(``rchal.registry``; README.md lists them, generated from the registry), which parses
+``rest`` and opens the transport. Every option in the query must be declared by the scheme,
+by an option set it shares (the link client's), by every URL (``precision``) or by a
+registered wrapper; it is converted and range-checked before anything is opened. A
+malformed URL, an unknown scheme, an unknown option or a bad value is a ``UrlError`` (a
+ValueError) that names the offender and ends with the accepted forms.
 """
 from __future__ import annotations
 
 import os
 from urllib.parse import parse_qsl, urlsplit
 
-from .spec.registers import VARIANTS
+from .options import UrlError
+from .registry import PRECISION, Registry, default_registry
 from .transport import Transport
 
 DEFAULT_URL = "inproc://"
-ACCEPTED_FORMS = (
-    "inproc://[?precision=f24|f64|f24x|f32&memory_mib=N]",
-    "serial://PATH[?baud=N]",
-    "socket://HOST:PORT",
-    "usb://VID:PID (hex, e.g. usb://1209:0001)",
-    "usbsim://PATH",
-)
-LINK_OPTIONS = {"timeout": float, "reply_timeout": float, "retries": int, "max_payload": int}
-"""Query options every link URL accepts, passed to LinkClient."""
-SCHEME_OPTIONS = {"serial": {"baud": int}, "socket": {}, "usb": {}, "usbsim": {}}
-
-
-def _forms() -> str:
-    return "accepted forms: " + ", ".join(ACCEPTED_FORMS) + \
-        "; link URLs also take ?timeout=S&reply_timeout=S&retries=N&max_payload=N" \
-        "; every URL takes ?precision=f24|f64|f24x|f32"
 
 
 def device_url(url: str | None = None) -> str:
@@ -48,91 +25,48 @@ def device_url(url: str | None = None) -> str:
     return url or os.environ.get("RC_DEVICE") or DEFAULT_URL
 
 
-def split_url(url: str) -> tuple[str, str, dict[str, str]]:
-    """(scheme, the part after ``//`` up to ``?``, query options)."""
+def split_url(url: str, registry: Registry | None = None) -> tuple[str, str, dict[str, str]]:
+    """(scheme, the part after ``//`` up to ``?``, query options as text)."""
+    registry = registry or default_registry()
     if "://" not in url:
-        raise ValueError(f"device URL {url!r} has no scheme; {_forms()}")
+        raise UrlError(f"device URL {url!r} has no scheme; {registry.forms_text()}")
     parts = urlsplit(url)
     try:
         query = dict(parse_qsl(parts.query, keep_blank_values=True, strict_parsing=bool(parts.query)))
     except ValueError:
-        raise ValueError(f"device URL {url!r}: malformed query {parts.query!r}; {_forms()}") from None
+        raise UrlError(f"device URL {url!r}: malformed query {parts.query!r}; {registry.forms_text()}") from None
     return parts.scheme, parts.netloc + parts.path, query
 
 
-def _link_options(url: str, scheme: str, options: dict[str, str]) -> dict:
-    """The query converted to keyword arguments; ValueError for unknown or malformed ones."""
-    known = {**LINK_OPTIONS, **SCHEME_OPTIONS[scheme]}
-    out = {}
-    for key, text in options.items():
-        if key not in known:
-            raise ValueError(f"device URL {url!r}: unknown option {key!r} for {scheme}://; accepted "
-                             f"options: {', '.join(known)}; {_forms()}")
-        try:
-            value = known[key](text)
-        except ValueError:
-            raise ValueError(f"device URL {url!r}: option {key}={text!r} is not a "
-                             f"{'number' if known[key] is float else 'whole number'}; {_forms()}") from None
-        if value <= 0 and key != "retries" or value < 0:
-            raise ValueError(f"device URL {url!r}: option {key}={text!r} must be positive; {_forms()}")
-        out[key] = value
-    return out
-
-
-def _host_port(url: str, rest: str) -> str:
-    parts = urlsplit("//" + rest)
-    try:
-        port = parts.port
-    except ValueError:
-        port = None
-    if not parts.hostname or port is None or parts.path:
-        raise ValueError(f"device URL {url!r}: expected socket://HOST:PORT; {_forms()}")
-    return rest
-
-
-def _vid_pid(url: str, rest: str) -> tuple[int, int]:
-    vid, sep, pid = rest.partition(":")
-    try:
-        ids = int(vid, 16), int(pid, 16)
-    except ValueError:
-        ids = None
-    if not sep or ids is None or not all(0 <= i <= 0xFFFF for i in ids):
-        raise ValueError(f"device URL {url!r}: expected usb://VID:PID with 16-bit hex ids; {_forms()}")
-    return ids
-
-
-def open_transport(url: str | None = None) -> Transport:
-    """Open the transport a URL names; unknown schemes name the accepted forms."""
+def open_transport(url: str | None = None, registry: Registry | None = None) -> Transport:
+    """Open the transport a URL names (``registry``: the installed schemes by default)."""
+    registry = registry or default_registry()
     url = device_url(url)
-    scheme, rest, options = split_url(url)
-    precision = options.get("precision") if scheme == "inproc" else options.pop("precision", None)
-    if precision is not None and precision not in VARIANTS:
-        raise ValueError(f"device URL {url!r}: precision={precision!r}, expected one of "
-                         f"{', '.join(VARIANTS)}; {_forms()}")
-    transport = _open(url, scheme, rest, options)
-    transport.precision = precision
+    name, rest, query = split_url(url, registry)
+    if name not in registry.names:
+        raise UrlError(f"unknown device URL scheme {name!r} in {url!r}; {registry.forms_text()}")
+    scheme = registry.scheme(name)
+    accepted = registry.options_of(scheme)
+    values = {}
+    for key, text in query.items():
+        if key not in accepted:
+            raise UrlError(f"device URL {url!r}: unknown option {key!r} for {name}://; accepted options: "
+                           f"{', '.join(accepted)}; {registry.forms_text()}")
+        try:
+            values[key] = accepted[key].parse(text)
+        except UrlError as e:
+            raise UrlError(f"device URL {url!r}: {e}; {registry.forms_text()}") from None
+    wrappers = [w for w in registry.wrappers() if w.option.name in values]
+    wrapper_values = {w.option.name: values.pop(w.option.name) for w in wrappers}
+    try:
+        transport = scheme.open(url, rest, values)
+    except UrlError as e:
+        raise UrlError(f"device URL {url!r}: {e}; {registry.forms_text()}") from None
+    try:
+        for wrapper in wrappers:
+            transport = wrapper.wrap(transport, wrapper_values[wrapper.option.name], url)
+    except BaseException:
+        transport.close()
+        raise
+    transport.precision = values.get(PRECISION.name)
     return transport
-
-
-def _open(url: str, scheme: str, rest: str, options: dict[str, str]) -> Transport:
-    if scheme == "inproc":
-        from .transports.inproc import InprocTransport
-        if rest:
-            raise ValueError(f"device URL {url!r}: inproc:// takes no path; {_forms()}")
-        return InprocTransport(**options)
-    if scheme not in SCHEME_OPTIONS:
-        raise ValueError(f"unknown device URL scheme {scheme!r} in {url!r}; {_forms()}")
-    kwargs = _link_options(url, scheme, options)
-    from .transports import links
-    if scheme == "serial":
-        if not rest:
-            raise ValueError(f"device URL {url!r}: expected serial://PATH (serial:///dev/ttyUSB0); {_forms()}")
-        return links.open_serial(rest, url, **kwargs)
-    if scheme == "socket":
-        return links.open_socket(_host_port(url, rest), url, **kwargs)
-    if scheme == "usb":
-        vid, pid = _vid_pid(url, rest)
-        return links.open_usb(vid, pid, url, **kwargs)
-    if not rest:
-        raise ValueError(f"device URL {url!r}: expected usbsim://PATH (the device server's socket); {_forms()}")
-    return links.open_usbsim(rest, url, **kwargs)

@@ -1,4 +1,5 @@
-"""The layer rule (DESIGN.md 1): imports go downward only; the device sees only rchal.spec."""
+"""The layer rule (DESIGN.md 1): imports go downward only; the device sees only rchal.spec (the
+register map) and rchal.wire (the link's wire contract)."""
 import ast
 import pathlib
 
@@ -8,6 +9,7 @@ FORBIDDEN = {
     "rcddk": ("rcapi", "rcdevice_sim"),
     "rcdevice_sim": ("rcapi", "rcddk"),
 }
+DEVICE_MAY_IMPORT = ("rchal.spec", "rchal.wire")
 
 
 def imports(path: pathlib.Path):
@@ -28,6 +30,6 @@ def test_no_upward_imports():
                 top = mod.split(".")[0]
                 if top in forbidden:
                     bad.append(f"{path.relative_to(ROOT)}:{line} imports {mod}")
-                if pkg == "rcdevice_sim" and top == "rchal" and not mod.startswith("rchal.spec"):
-                    bad.append(f"{path.relative_to(ROOT)}:{line} imports {mod} (only rchal.spec)")
+                if pkg == "rcdevice_sim" and top == "rchal" and not mod.startswith(DEVICE_MAY_IMPORT):
+                    bad.append(f"{path.relative_to(ROOT)}:{line} imports {mod} (only rchal.spec, rchal.wire)")
     assert not bad, "\n".join(bad)

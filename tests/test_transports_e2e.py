@@ -26,13 +26,12 @@ from rcddk.driver import Driver
 from rcddk.scene import POINT, Camera, Light, Material, TriangleSet
 from rchal import open_hal
 from rchal.hal import Hal
-from rchal.link.faults import FaultyRelay
 from rchal.link.host import LinkClient
 from rchal.link.streams import open_serial_stream
-from rchal.spec.link.codec import Frame, Kind, Op, encode
-from rchal.spec.link.pipe import pipe_pair
+from rchal.testing import FaultyRelay, pipe_pair
 from rchal.transport import LinkTimeout, TransportError
 from rchal.url import open_transport
+from rchal.wire.codec import Frame, Kind, Op, encode
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 URL_WAIT = 60.0

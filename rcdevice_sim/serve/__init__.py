@@ -1,7 +1,7 @@
 """The device end of the link protocol: ``LinkServer`` and the device's byte streams.
 
-It speaks the wire format of ``rchal.spec.link`` (the only part of rchal the device may
-import) and serves any ``DeviceModel``; ``python -m rcdevice_sim serve`` puts the device
+It speaks the wire format of ``rchal.wire`` (with ``rchal.spec`` the only parts of rchal the
+device may import) and serves any ``DeviceModel``; ``python -m rcdevice_sim serve`` puts the device
 model on a pty, a TCP port or the unix socket of a virtual USB device.
 """
 from .server import EndReason, LinkServer

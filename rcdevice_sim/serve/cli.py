@@ -33,7 +33,7 @@ import threading
 import time
 from typing import Callable
 
-from rchal.spec.link.codec import Op
+from rchal.wire.codec import Op
 
 from ..factory import create_device
 from .server import EndReason, LinkServer, refuse

@@ -18,10 +18,10 @@ from typing import Callable
 
 import numpy as np
 
-from rchal.spec.link.bytestream import ByteStream
-from rchal.spec.link.codec import FRAME_GAP, VERSION, Decoder, Frame, Kind, Nack, Op, Reject, Rejection, encode
-from rchal.spec.link.errors import LinkTimeout, StreamClosed
-from rchal.spec.link.protocol import (DEVICE_MAX_PAYLOAD, KEEPALIVE_INTERVAL, WAIT_ANSWER, WAIT_REQUEST,
+from rchal.wire.bytestream import ByteStream
+from rchal.wire.codec import FRAME_GAP, VERSION, Decoder, Frame, Kind, Nack, Op, Reject, Rejection, encode
+from rchal.wire.errors import LinkTimeout, StreamClosed
+from rchal.wire.protocol import (DEVICE_MAX_PAYLOAD, KEEPALIVE_INTERVAL, WAIT_ANSWER, WAIT_REQUEST,
                                       DeviceModel, LinkInfo)
 
 READ_CHUNK = 65536

@@ -17,8 +17,8 @@ import stat
 import time
 import tty
 
-from rchal.spec.link.bytestream import ByteStream
-from rchal.spec.link.errors import LinkTimeout, StreamClosed
+from rchal.wire.bytestream import ByteStream
+from rchal.wire.errors import LinkTimeout, StreamClosed
 
 
 class SocketStream(ByteStream):

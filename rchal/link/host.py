@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..spec.link.bytestream import ByteStream
-from ..spec.link.codec import (FRAME_GAP, MIN_PAYLOAD, OVERHEAD, VERSION, Decoder, Frame, Kind, Nack, Op, Reject,
+from ..wire.bytestream import ByteStream
+from ..wire.codec import (FRAME_GAP, MIN_PAYLOAD, OVERHEAD, VERSION, Decoder, Frame, Kind, Nack, Op, Reject,
                                Rejection, encode)
-from ..spec.link.protocol import (BUSY_RETRY_DELAY, HOST_MAX_PAYLOAD, REPLY_TIMEOUT, RETRIES, WAIT_ANSWER,
+from ..wire.protocol import (BUSY_RETRY_DELAY, HOST_MAX_PAYLOAD, REPLY_TIMEOUT, RETRIES, WAIT_ANSWER,
                                   WAIT_REQUEST, LinkInfo, negotiated_payload)
 from ..transport import DEFAULT_TIMEOUT, LinkTimeout, ProgressCallback, Transport, TransportError
 

@@ -2,7 +2,7 @@
 
 It covers the host side of ``serial://PATH?baud=N`` and ``socket://HOST:PORT`` (pyserial's
 URL handlers). The device side of these links (an accepted socket, a pty) is in
-``rcdevice_sim.serve.streams``; an in-memory pipe pair for tests is ``rchal.spec.link.pipe``.
+``rcdevice_sim.serve.streams``; an in-memory pipe pair for tests is ``rchal.testing``.
 """
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ import time
 
 import serial
 
-from ..spec.link.bytestream import ByteStream
-from ..spec.link.errors import LinkTimeout, StreamClosed
+from ..wire.bytestream import ByteStream
+from ..wire.errors import LinkTimeout, StreamClosed
 
 BITS_PER_BYTE = 10
 """8N1 framing: start bit, 8 data bits, stop bit."""

@@ -1,5 +1,7 @@
 """``inproc://``: the device model in this process, reached by direct calls.
 
+The URL takes no path; its options (``precision``, ``memory_mib``) go to the device factory.
+
 rchal may not import the device model (layers import downward only), so the model is found
 through the ``rcsdk.devices`` entry point group, as Mesa finds a driver by name: the
 ``rcdevice_sim`` package registers its factory there in pyproject.toml. Memory writes hand the
@@ -8,9 +10,12 @@ caller's array to the device, which copies it once into device memory; reads ret
 from __future__ import annotations
 
 from importlib.metadata import entry_points
+from typing import Any, Mapping
 
 import numpy as np
 
+from ..options import Option, UrlError
+from ..registry import Scheme
 from ..transport import DeviceModel, ProgressCallback, Transport, TransportError
 
 ENTRY_POINT_GROUP = "rcsdk.devices"
@@ -51,3 +56,18 @@ class InprocTransport(Transport):
 
     def mem_size(self) -> int:
         return self.device.mem_size()
+
+
+MEMORY_MIB = Option("memory_mib", int, "MiB of device memory (the device model's default and limits apply)",
+                    "N", exclusive_minimum=0)
+
+
+def open_inproc(url: str, rest: str, options: Mapping[str, Any]) -> InprocTransport:
+    """A new device model from the ``rcsdk.devices`` factory, built with the URL's options."""
+    if rest:
+        raise UrlError("inproc:// takes no path")
+    return InprocTransport(**options)
+
+
+SCHEME = Scheme("inproc", "inproc://", "the device model in this process (the default), no copies",
+                open_inproc, options=(MEMORY_MIB,))

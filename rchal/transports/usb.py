@@ -17,9 +17,14 @@ from __future__ import annotations
 import array
 import errno
 import math
+from typing import Any, Mapping
 
-from ..spec.link.bytestream import ByteStream
-from ..spec.link.errors import LinkTimeout, StreamClosed, TransportError
+from ..link.connect import LINK_OPTIONS, open_link
+from ..link.host import LinkClient
+from ..options import UrlError
+from ..registry import Scheme
+from ..wire.bytestream import ByteStream
+from ..wire.errors import LinkTimeout, StreamClosed, TransportError
 
 WRITE_TIMEOUT = 2.0
 """Seconds a bulk OUT transfer may take before the write is LinkTimeout (a stalled device)."""
@@ -152,3 +157,27 @@ def open_usb_stream(vid: int, pid: int, backend=None, what: str = "") -> UsbStre
     """A UsbStream on the device with this VID:PID (see ``find_usb``)."""
     what = what or f"usb://{vid:04x}:{pid:04x}"
     return UsbStream(find_usb(vid, pid, backend, what), what)
+
+
+def vid_pid(rest: str) -> tuple[int, int]:
+    """The (VID, PID) of ``rest`` = ``VID:PID``, 16-bit hex ids."""
+    vid, sep, pid = rest.partition(":")
+    try:
+        ids = int(vid, 16), int(pid, 16)
+    except ValueError:
+        ids = None
+    if not sep or ids is None or not all(0 <= i <= 0xFFFF for i in ids):
+        raise UrlError("expected usb://VID:PID with 16-bit hex ids")
+    return ids
+
+
+def open_usb(url: str, rest: str, options: Mapping[str, Any]) -> LinkClient:
+    """A LinkClient on the bulk endpoints of the attached board with this VID:PID."""
+    vid, pid = vid_pid(rest)
+    return open_link(open_usb_stream(vid, pid, what=url), url, options)
+
+
+SCHEME = Scheme("usb", "usb://VID:PID",
+                "a board on USB bulk endpoints through pyusb and libusb-1.0 (hex ids, e.g. `usb://1209:0001`; "
+                "Debian package `libusb-1.0-0`)",
+                open_usb, shared=(LINK_OPTIONS,))

@@ -30,10 +30,18 @@ import socket
 import stat
 import time
 from dataclasses import dataclass, field
+from typing import Any, Mapping
 
 import usb.backend
 import usb.core
 import usb.util
+
+from ..link.connect import LINK_OPTIONS, open_link
+from ..link.host import LinkClient
+from ..options import UrlError
+from ..registry import Scheme
+from ..wire.errors import TransportError
+from .usb import UsbStream, _usb_error
 
 VENDOR_ID = 0x1209
 PRODUCT_ID = 0x0001
@@ -339,11 +347,8 @@ class UsbSimBackend(usb.backend.IBackend):
         return None
 
 
-def open_usbsim_stream(path: str, what: str = ""):
+def open_usbsim_stream(path: str, what: str = "") -> UsbStream:
     """A ``UsbStream`` on the virtual device whose server listens at ``path``, found by pyusb."""
-    from ..spec.link.errors import TransportError
-    from .usb import UsbStream, _usb_error
-
     what = what or f"usbsim://{path}"
     backend = UsbSimBackend(path)
     dev = usb.core.find(idVendor=VENDOR_ID, idProduct=PRODUCT_ID, backend=backend)
@@ -354,3 +359,16 @@ def open_usbsim_stream(path: str, what: str = ""):
         return UsbStream(dev, what)
     except usb.core.USBError as e:
         raise _usb_error(e, what) from e
+
+
+def open_usbsim(url: str, rest: str, options: Mapping[str, Any]) -> LinkClient:
+    """A LinkClient on the virtual USB device whose cable is the device server's socket ``rest``."""
+    if not rest:
+        raise UrlError("expected usbsim://PATH (the device server's socket)")
+    return open_link(open_usbsim_stream(rest, what=url), url, options)
+
+
+SCHEME = Scheme("usbsim", "usbsim://PATH",
+                "the device model behind a virtual USB device: pyusb's real code path "
+                "(`python -m rcdevice_sim serve --usbsim /tmp/rc.sock` prints the URL)",
+                open_usbsim, shared=(LINK_OPTIONS,))

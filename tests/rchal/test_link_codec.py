@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rchal.spec.link.codec import (HEADER, HEADER_SIZE, MAGIC, MIN_PAYLOAD, OVERHEAD, Decoder, Frame,
+from rchal.wire.codec import (HEADER, HEADER_SIZE, MAGIC, MIN_PAYLOAD, OVERHEAD, Decoder, Frame,
                                    Kind, Op, Reject, Rejection, encode)
 
 frames = st.builds(

@@ -16,8 +16,8 @@ from rcdevice_sim import Device
 from rcdevice_sim.serve.server import LinkServer
 from rchal.hal import Hal
 from rchal.link.host import LinkClient
-from rchal.spec.link.bytestream import ByteStream
-from rchal.spec.link.pipe import pipe_pair
+from rchal.testing import pipe_pair
+from rchal.wire.bytestream import ByteStream
 
 
 class ArrivalLog(ByteStream):

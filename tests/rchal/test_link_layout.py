@@ -1,6 +1,6 @@
-"""Where the link's parts live (DESIGN.md 1): the wire format in rchal.spec.link imports
-nothing of ours outside rchal.spec, so the device end can share it; the host end does not
-reach the device end."""
+"""Where the link's parts live (DESIGN.md 1): the wire contract in rchal.wire imports nothing
+of ours outside itself, so the device end can share it; the register map does not reach the
+link; the host end does not reach the device end."""
 import ast
 import pathlib
 
@@ -20,7 +20,7 @@ def _modules(path: pathlib.Path, package: str):
                 yield node.lineno, [node.module]
 
 
-def _bad(folder: str, allowed_prefix: str, ours=("rchal", "rcddk", "rcapi", "rcdevice_sim")):
+def _bad(folder: str, allowed_prefix: str | tuple[str, ...], ours=("rchal", "rcddk", "rcapi", "rcdevice_sim")):
     bad = []
     for path in (ROOT / folder).rglob("*.py"):
         package = ".".join(path.relative_to(ROOT).with_suffix("").parts[:-1])
@@ -31,12 +31,16 @@ def _bad(folder: str, allowed_prefix: str, ours=("rchal", "rcddk", "rcapi", "rcd
     return bad
 
 
-def test_the_wire_format_stands_on_its_own_inside_the_datasheet() -> None:
+def test_the_wire_contract_stands_on_its_own() -> None:
+    assert not _bad("rchal/wire", "rchal.wire")
+
+
+def test_the_register_map_knows_no_link() -> None:
     assert not _bad("rchal/spec", "rchal.spec")
 
 
-def test_the_device_server_sees_only_the_datasheet() -> None:
-    bad = [b for b in _bad("rcdevice_sim/serve", "rchal.spec") if "imports rcdevice_sim" not in b]
+def test_the_device_server_sees_only_the_datasheet_and_the_wire_contract() -> None:
+    bad = [b for b in _bad("rcdevice_sim/serve", ("rchal.spec", "rchal.wire")) if "imports rcdevice_sim" not in b]
     assert not bad
 
 

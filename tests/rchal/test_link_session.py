@@ -14,14 +14,13 @@ import pytest
 
 from rcdevice_sim.serve.server import EndReason, LinkServer
 from rcdevice_sim.serve.streams import SocketStream, pty_stream
-from rchal.link.faults import FaultyRelay
 from rchal.link.host import LinkClient
 from rchal.link.streams import open_serial_stream
-from rchal.spec.link.bytestream import ByteStream, StreamClosed
-from rchal.spec.link.codec import Decoder, Frame, Kind, Nack, Op, encode
-from rchal.spec.link.pipe import pipe_pair
-from rchal.spec.link.protocol import negotiated_payload
+from rchal.testing import FaultyRelay, pipe_pair
 from rchal.transport import LinkTimeout, TransportError
+from rchal.wire.bytestream import ByteStream, StreamClosed
+from rchal.wire.codec import Decoder, Frame, Kind, Nack, Op, encode
+from rchal.wire.protocol import negotiated_payload
 
 REG_WORDS = 0x28000 // 4
 MEM_BYTES = 1 << 20

@@ -15,14 +15,15 @@ from rcdevice_sim.serve.server import LinkServer
 from rcdevice_sim.serve.streams import SocketStream, listen_unix
 from rchal.hal import DeviceTimeout, Hal
 from rchal.link.host import LinkClient
-from rchal.spec.link.pipe import pipe_pair
+from rchal.registry import default_registry
 from rchal.spec.registers import CONTROL
+from rchal.testing import pipe_pair
 from rchal.transport import StreamClosed, TransportError
 from rchal.transports import usbsim
 from rchal.transports.usb import UsbStream
-from rchal.url import ACCEPTED_FORMS, open_transport
+from rchal.url import open_transport
 
-FORMS = "accepted forms: inproc://"
+ACCEPTED_FORMS = tuple(scheme.full_form for scheme in default_registry().schemes())
 
 
 # URLs -----------------------------------------------------------------------------------------

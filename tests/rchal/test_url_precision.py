@@ -13,16 +13,26 @@ def test_inproc_builds_its_device_with_the_precision():
 
 
 def test_link_urls_take_it_without_passing_it_to_the_link(monkeypatch):
-    from rchal.transports import links
+    from rchal.link import connect
+    from rchal.transports import socket
     seen = {}
 
     class Dummy:
         pass
 
-    def fake(addr, url, **kw):
-        seen.update(kw, addr=addr)
+    class Stream:
+        def close(self):
+            pass
+
+    def fake_stream(target):
+        seen["addr"] = target.removeprefix("socket://")
+        return Stream()
+
+    def fake_client(stream, url, **kw):
+        seen.update(kw)
         return Dummy()
-    monkeypatch.setattr(links, "open_socket", fake)
+    monkeypatch.setattr(socket, "open_serial_stream", fake_stream)
+    monkeypatch.setattr(connect, "LinkClient", fake_client)
     t = open_transport("socket://127.0.0.1:5000?precision=f32&retries=2")
     assert t.precision == "f32" and seen == {"addr": "127.0.0.1:5000", "retries": 2}
 

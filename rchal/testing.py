@@ -1,10 +1,14 @@
-"""A fault-injecting relay between two ByteStreams: a bad cable, on purpose and reproducibly.
+"""Test tooling for links: an in-memory pipe pair and a fault-injecting relay (a bad cable).
 
-It forwards bytes both ways and, at a given byte error rate, drops a byte, flips one of its
-bits, sends it twice, or holds it (and everything behind it) back for ``delay`` seconds. A
-seeded RNG per direction picks where and what; ``injected`` counts every fault. The cable
-can be pulled now (``pull_cable``) or after a given number of forwarded bytes, and plugged
-back (``replug``). Tests of the link and of the real device server both run through it.
+Both ends of the link are tested with these, alone and together, so they sit in rchal (which
+tests of the device server may import) and depend on the wire contract only (``rchal.wire``).
+
+``pipe_pair`` gives two connected ``ByteStream`` ends in one process. ``FaultyRelay`` forwards
+bytes between two streams both ways and, at a given byte error rate, drops a byte, flips one
+of its bits, sends it twice, or holds it (and everything behind it) back for ``delay``
+seconds. A seeded RNG per direction picks where and what; ``injected`` counts every fault.
+The cable can be pulled now (``pull_cable``) or after a given number of forwarded bytes, and
+plugged back (``replug``).
 """
 from __future__ import annotations
 
@@ -14,8 +18,66 @@ import threading
 import time
 from typing import Mapping
 
-from ..spec.link.bytestream import ByteStream, StreamClosed
+from .wire.bytestream import ByteStream
+from .wire.errors import StreamClosed
 
+__all__ = ["FAULT_KINDS", "FaultyRelay", "PipeStream", "pipe_pair"]
+
+
+# the in-memory pipe ---------------------------------------------------------------------------
+class _PipeState:
+    """The shared buffers of a pipe pair: one per direction, one lock for both."""
+
+    def __init__(self) -> None:
+        self.cond = threading.Condition()
+        self.buffers = (bytearray(), bytearray())
+        self.closed = False
+
+
+class PipeStream(ByteStream):
+    """One end of an in-memory pipe pair (thread-safe; ``read`` honours its timeout)."""
+
+    def __init__(self, state: _PipeState, side: int, byte_time: float = 0.0) -> None:
+        self._state = state
+        self._inbox = state.buffers[side]
+        self._outbox = state.buffers[1 - side]
+        self.byte_time = byte_time
+
+    def write(self, data: bytes) -> None:
+        with self._state.cond:
+            if self._state.closed:
+                raise StreamClosed("pipe closed")
+            self._outbox += data
+            self._state.cond.notify_all()
+
+    def read(self, max_bytes: int, timeout: float) -> bytes:
+        deadline = time.monotonic() + timeout
+        with self._state.cond:
+            while not self._inbox:
+                if self._state.closed:
+                    raise StreamClosed("pipe closed")
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return b""
+                self._state.cond.wait(left)
+            data = bytes(self._inbox[:max_bytes])
+            del self._inbox[:max_bytes]
+            return data
+
+    def close(self) -> None:
+        with self._state.cond:
+            self._state.closed = True
+            self._state.cond.notify_all()
+
+
+def pipe_pair(byte_time: float = 0.0) -> tuple[PipeStream, PipeStream]:
+    """Two connected ends; closing either closes both (the peer reads what is left, then
+    StreamClosed)."""
+    state = _PipeState()
+    return PipeStream(state, 0, byte_time), PipeStream(state, 1, byte_time)
+
+
+# the bad cable --------------------------------------------------------------------------------
 FAULT_KINDS = ("drop", "flip", "duplicate", "delay")
 CHUNK = 4096
 POLL = 0.02

@@ -1,0 +1,40 @@
+"""``socket://HOST:PORT``: the link protocol on TCP, through pyserial's socket:// handler."""
+from __future__ import annotations
+
+from typing import Any, Mapping
+from urllib.parse import urlsplit
+
+from ..link.connect import LINK_OPTIONS, open_link
+from ..link.host import LinkClient
+from ..link.streams import open_serial_stream
+from ..options import UrlError
+from ..registry import Scheme
+from ..wire.errors import StreamClosed
+
+
+def host_port(rest: str) -> str:
+    """``rest`` if it is ``HOST:PORT`` with a numeric port and nothing after it."""
+    parts = urlsplit("//" + rest)
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if not parts.hostname or port is None or parts.path:
+        raise UrlError("expected socket://HOST:PORT")
+    return rest
+
+
+def open_socket(url: str, rest: str, options: Mapping[str, Any]) -> LinkClient:
+    """A LinkClient on a TCP connection to the device server at ``rest``."""
+    address = host_port(rest)
+    try:
+        stream = open_serial_stream(f"socket://{address}")
+    except StreamClosed as e:
+        raise StreamClosed(f"{url}: no device server reachable at {address} ({e.__cause__ or e}); "
+                           f"start one with python -m rcdevice_sim serve --tcp {address}") from e
+    return open_link(stream, url, options)
+
+
+SCHEME = Scheme("socket", "socket://HOST:PORT",
+                "a device server over TCP (`python -m rcdevice_sim serve --tcp 127.0.0.1:0` prints the URL)",
+                open_socket, shared=(LINK_OPTIONS,))
