@@ -36,8 +36,9 @@ Opener = Callable[[str, str, Mapping[str, Any]], Transport]
 sets' and ``URL_OPTIONS``); UrlError for a ``rest`` of the wrong form."""
 
 PRECISION = Option(
-    "precision", str, "the device's precision variant (DESIGN 6): the driver writes it to SIMX.variant, so "
-    "it travels over any link; `inproc://` also builds its device with it", choices=tuple(VARIANTS))
+    "precision", str, "the device's precision variant (docs/precision.md); the driver writes it to "
+    "SIMX.variant, so it travels over any link, and `inproc://` builds its device with it; without it "
+    "the device keeps its own (`f24` for the model)", choices=tuple(VARIANTS))
 URL_OPTIONS = (PRECISION,)
 """Options every URL takes, whatever its scheme (kept on the transport as ``transport.precision``)."""
 
@@ -126,13 +127,21 @@ class Registry:
                 raise RuntimeError(f"{scheme.name}:// declares option {option.name!r} twice")
         return found
 
+    def shared_sets(self) -> list[tuple[OptionSet, tuple[Scheme, ...]]]:
+        """Each option set schemes share, with the schemes that take it."""
+        schemes = self.schemes()
+        return [(shared, tuple(s for s in schemes if shared in s.shared))
+                for shared in dict.fromkeys(shared for s in schemes for shared in s.shared)]
+
     def forms_text(self) -> str:
         """The accepted forms, for the end of every URL error."""
-        schemes = self.schemes()
-        parts = ["accepted forms: " + ", ".join(s.full_form for s in schemes)]
-        for shared in dict.fromkeys(shared for s in schemes for shared in s.shared):
-            users = ", ".join(f"{s.name}://" for s in schemes if shared in s.shared)
-            parts.append(f"{shared.what} ({users}) also take ?{'&'.join(o.form for o in shared.options)}")
+        if not self._loaders:
+            return (f"no URL scheme is registered in entry point group {SCHEME_GROUP!r}; is the rcsdk "
+                    f"package installed (pip install -e .)?")
+        parts = ["accepted forms: " + ", ".join(s.full_form for s in self.schemes())]
+        for shared, users in self.shared_sets():
+            parts.append(f"{shared.what} ({', '.join(f'{s.name}://' for s in users)}) also take "
+                         f"?{'&'.join(o.form for o in shared.options)}")
         parts.append(f"every URL takes ?{'&'.join(o.form for o in self.url_wide())}")
         return "; ".join(parts)
 
