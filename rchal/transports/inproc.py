@@ -15,7 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ..options import Option, UrlError
-from ..registry import Scheme
+from ..registry import PRECISION, Scheme
 from ..transport import DeviceModel, ProgressCallback, Transport, TransportError
 
 ENTRY_POINT_GROUP = "rcsdk.devices"
@@ -63,10 +63,11 @@ MEMORY_MIB = Option("memory_mib", int, "MiB of device memory (the device model's
 
 
 def open_inproc(url: str, rest: str, options: Mapping[str, Any]) -> InprocTransport:
-    """A new device model from the ``rcsdk.devices`` factory, built with the URL's options."""
+    """A new device model from the ``rcsdk.devices`` factory, built with the URL's precision and
+    memory size (the factory's keyword arguments)."""
     if rest:
         raise UrlError("inproc:// takes no path")
-    return InprocTransport(**options)
+    return InprocTransport(**{o.name: options[o.name] for o in (PRECISION, MEMORY_MIB) if o.name in options})
 
 
 SCHEME = Scheme("inproc", "inproc://", "the device model in this process (the default), no copies",
