@@ -17,8 +17,9 @@ variant renders the same frames on its own device (inproc://?precision=V). Measu
   alternating between the kernel the device chose (SIMX.units_used) and SIMX.force_full
   (the full pipeline), best of each.
 Prints the tables (Markdown) and writes out/precision.png, time against PSNR drawn with
-Pillow; ``--docs`` also puts the tables into docs/precision.md (between its bench markers)
-and copies the plot to docs/precision.png.
+matplotlib (the ``bench`` extra; without it the tables come alone); ``--docs`` also puts the
+tables into docs/precision.md (between its bench markers) and copies the plot to
+docs/precision.png.
 
     NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.precision [--size 800x480]
         [--frames 4] [--only NAME ...] [--quick] [--docs]
@@ -291,22 +292,25 @@ def force_table(runs: dict) -> tuple[str, str]:
 
 # -- the plot ------------------------------------------------------------------------------
 
-COLOURS = {"f24x": (200, 60, 40), "f24": (40, 110, 200), "f32": (40, 160, 80), "f64": (120, 60, 160)}
+STYLE = {"f24x": ("s", "#c83c28"), "f24": ("o", "#286ec8"), "f32": ("^", "#28a050"),
+         "f64": ("D", "#783ca0")}
 PSNR_TOP = 100.0
 
 
-def plot(runs: dict, scenes: list[str], path: str) -> None:
-    """Time (log scale) against PSNR vs f64 per scene and variant; identical images on top."""
-    from PIL import Image, ImageDraw, ImageFont
-    W, H = 900, 560
-    L, R, T, B = 80, 170, 40, 70
-    img = Image.new("RGB", (W, H), "white")
-    dr = ImageDraw.Draw(img)
+def plot(runs: dict, scenes: list[str], path: str) -> bool:
+    """Time (log scale) against PSNR vs f64 per scene and variant; identical images on top.
+
+    matplotlib with the Agg backend (no display needed), from the optional ``bench`` extra;
+    False (and a message naming the extra) when it is missing or there is nothing to plot.
+    """
     try:
-        font = ImageFont.load_default(size=14)
-        small = ImageFont.load_default(size=11)
-    except TypeError:  # Pillow without FreeType sizes
-        font = small = ImageFont.load_default()
+        import matplotlib
+    except ImportError:
+        print("no plot: matplotlib is missing (pip install 'rcsdk[bench]')", file=sys.stderr)
+        return False
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import matplotlib.ticker
     pts = []
     for s in scenes:
         for v in VARIANTS:
@@ -316,78 +320,48 @@ def plot(runs: dict, scenes: list[str], path: str) -> None:
                 continue
             pts.append((s, v, r.ms, min(e[0], PSNR_TOP)))
     if not pts:
-        return
-    t = np.array([p[2] for p in pts])
-    lo, hi = math.floor(math.log10(t.min())), math.ceil(math.log10(t.max()))
-    if hi == lo:
-        hi += 1
+        return False
     finite = [p[3] for p in pts if p[3] < PSNR_TOP]
     ymin = max(0.0, math.floor(min(finite + [40.0]) / 10) * 10)
-    ymax = PSNR_TOP + 5
-
-    def X(ms):
-        return L + (math.log10(ms) - lo) / (hi - lo) * (W - L - R)
-
-    def Y(db):
-        return H - B - (db - ymin) / (ymax - ymin) * (H - T - B)
-    dr.rectangle([L, T, W - R, H - B], outline="black")
-    for k in range(lo, hi + 1):
-        for m in (1, 2, 5):
-            ms = m * 10.0 ** k
-            if 10.0 ** lo <= ms <= 10.0 ** hi:
-                x = X(ms)
-                dr.line([x, H - B, x, H - B + (6 if m == 1 else 3)], fill="black")
-                if m == 1 or (hi - lo) <= 2:
-                    dr.text((x, H - B + 8), f"{ms:g}", fill="black", font=small, anchor="ma")
-                dr.line([x, T, x, H - B], fill=(235, 235, 235))
-    for db in range(int(ymin), int(PSNR_TOP) + 1, 10):
-        y = Y(db)
-        dr.line([L - 5, y, L, y], fill="black")
-        dr.text((L - 8, y), "identical" if db == PSNR_TOP else f"{db}", fill="black", font=small,
-                anchor="rm")
-        dr.line([L, y, W - R, y], fill=(235, 235, 235))
-    dr.text(((L + W - R) / 2, H - 30), "device time per frame (ms, log scale)", fill="black",
-            font=font, anchor="ma")
-    ylab = Image.new("RGBA", (H - T - B, 20), (255, 255, 255, 0))
-    ImageDraw.Draw(ylab).text(((H - T - B) / 2, 10), "PSNR against f64 (dB)", fill="black",
-                              font=font, anchor="mm")
-    ylab = ylab.rotate(90, expand=True)
-    img.paste(ylab, (12, T), ylab)
-    dr.text(((L + W - R) / 2, 12), "Precision variants: speed against accuracy", fill="black",
-            font=font, anchor="ma")
+    fig, ax = plt.subplots(figsize=(9, 5.6), dpi=100)
+    for v in VARIANTS:
+        mine = [p for p in pts if p[1] == v]
+        if mine:
+            marker, colour = STYLE[v]
+            ax.scatter([p[2] for p in mine], [p[3] for p in mine], marker=marker, color=colour,
+                       s=36, label=v, zorder=3)
     for s, v, ms, db in pts:
-        x, y = X(ms), Y(db)
-        c = COLOURS[v]
-        if v == "f24x":
-            dr.rectangle([x - 4, y - 4, x + 4, y + 4], fill=c)
-        elif v == "f24":
-            dr.ellipse([x - 4, y - 4, x + 4, y + 4], fill=c)
-        elif v == "f32":
-            dr.polygon([(x, y - 5), (x + 5, y + 4), (x - 5, y + 4)], fill=c)
-        else:
-            dr.polygon([(x, y - 5), (x + 5, y), (x, y + 5), (x - 5, y)], fill=c)
         if s in STRESS and db < PSNR_TOP:
-            dr.text((x + 7, y), s, fill=(90, 90, 90), font=small, anchor="lm")
-    lx, ly = W - R + 15, T + 10
-    for i, v in enumerate(VARIANTS):
-        c = COLOURS[v]
-        y = ly + 22 * i
-        dr.rectangle([lx, y, lx + 10, y + 10], fill=c)
-        dr.text((lx + 16, y + 5), v, fill="black", font=font, anchor="lm")
-    dr.text((lx, ly + 22 * len(VARIANTS) + 10), "one point per scene\nand variant; the\n"
-            "stress scenes named;\nf64 is the reference", fill=(90, 90, 90), font=small)
+            ax.annotate(s, (ms, db), xytext=(7, 0), textcoords="offset points", va="center",
+                        fontsize=8, color="0.35")
+    ax.set_xscale("log")
+    ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda x, _: f"{x:g}"))
+    ax.set_ylim(ymin, PSNR_TOP + 5)
+    ticks = list(range(int(ymin), int(PSNR_TOP) + 1, 10))
+    ax.set_yticks(ticks, [("identical" if t == PSNR_TOP else str(t)) for t in ticks])
+    ax.grid(True, which="both", color="0.92", zorder=0)
+    ax.set_xlabel("device time per frame (ms, log scale)")
+    ax.set_ylabel("PSNR against f64 (dB)")
+    ax.set_title("Precision variants: speed against accuracy")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False,
+              title="one point per scene\nand variant; the\nstress scenes named;\n"
+                    "f64 is the reference", title_fontsize=8)
+    fig.tight_layout()
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-    img.save(path)
+    fig.savefig(path)
+    plt.close(fig)
+    return True
 
 
 # -- main ----------------------------------------------------------------------------------
 
-def update_docs(text: str, png: str) -> None:
+def update_docs(text: str, png: str | None) -> None:
     doc = os.path.join(ROOT, "docs", "precision.md")
     s = open(doc).read()
     i, j = s.index(MARK_BEGIN) + len(MARK_BEGIN), s.index(MARK_END)
     open(doc, "w").write(s[:i] + "\n" + text.strip() + "\n" + s[j:])
-    shutil.copyfile(png, os.path.join(ROOT, "docs", "precision.png"))
+    if png is not None:
+        shutil.copyfile(png, os.path.join(ROOT, "docs", "precision.png"))
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -447,7 +421,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr, flush=True)
     ft, note = force_table(alternated)
     png = os.path.join(a.out, "precision.png")
-    plot(runs, scenes, png)
+    plotted = plot(runs, scenes, png)
     import numba
     text = "\n\n".join([
         f"Measured by `python -m bench.precision{' --quick' if a.quick else ''}` at "
@@ -457,10 +431,11 @@ def main(argv: list[str] | None = None) -> int:
         "Per scene:", precision_table(runs, scenes),
         "Unit selection (f24): the kernel the device chose against SIMX.force_full:", ft, note])
     print(text)
-    print(f"\nplot: {png}")
+    if plotted:
+        print(f"\nplot: {png}")
     if a.docs:
-        update_docs(text, png)
-        print("docs/precision.md and docs/precision.png updated")
+        update_docs(text, png if plotted else None)
+        print("docs/precision.md" + (" and docs/precision.png" if plotted else "") + " updated")
     return 0
 
 
