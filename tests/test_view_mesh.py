@@ -49,6 +49,24 @@ def write_obj(folder) -> str:
     return str(path)
 
 
+def write_textured_obj(folder) -> str:
+    """The cube with texture coordinates and an MTL whose map_Kd is a red and white checker."""
+    from PIL import Image
+    k = np.arange(64) // 8
+    checker = np.where(((k[:, None] + k[None, :]) % 2 == 0)[..., None],
+                       np.uint8([220, 30, 30]), np.uint8([240, 240, 240])).astype(np.uint8)
+    Image.fromarray(checker).save(folder / "checker.png")
+    (folder / "tex.mtl").write_text("newmtl checker\nKa 1 1 1\nKd 1 1 1\nmap_Kd checker.png\n")
+    lines = ["mtllib tex.mtl", "usemtl checker"] + [f"v {x} {y} {z}" for x, y, z in CORNERS]
+    lines += ["vt 0 0", "vt 1 0", "vt 0 1", "vt 1 1"]
+    for i, f in enumerate(FACES):
+        uv = (1, 2, 3) if i % 2 == 0 else (2, 4, 3)
+        lines.append("f " + " ".join(f"{v + 1}/{t}" for v, t in zip(f, uv)))
+    path = folder / "textured.obj"
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
 RED, GREEN = [230, 40, 30, 255], [40, 220, 60, 255]
 
 
@@ -154,6 +172,17 @@ def test_obj_two_materials(tmp_path):
     blue = (px[:, 2] > px[:, 0] + 40) & (px[:, 2] > px[:, 1] + 20)
     assert red.any() and blue.any(), "each of the file's materials shows"
     assert (red | blue).mean() > 0.9
+
+
+def test_obj_texture(tmp_path):
+    path = write_textured_obj(tmp_path)
+    (part,) = view_mesh.load_parts(path)
+    assert part.uv is not None and part.image is not None and part.image.shape == (64, 64, 3)
+    img = render(path)
+    px = img[check_silhouette(img, expected_cover(path))]
+    red = (px[:, 0] > px[:, 1] + 40) & (px[:, 0] > px[:, 2] + 40)
+    grey = np.abs(px - px.mean(axis=1, keepdims=True)).max(axis=1) < 12
+    assert red.mean() > 0.15 and grey.mean() > 0.15, "both checker colours show"
 
 
 @pytest.mark.parametrize("ext", ["ply", "stl", "glb"])
