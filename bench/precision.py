@@ -336,6 +336,8 @@ def plot(runs: dict, scenes: list[str], path: str) -> bool:
                         fontsize=8, color="0.35")
     ax.set_xscale("log")
     ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda x, _: f"{x:g}"))
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.FuncFormatter(  # 2 and 5 of each decade
+        lambda x, _: f"{x:g}" if round(x / 10 ** math.floor(math.log10(x))) in (2, 5) else ""))
     ax.set_ylim(ymin, PSNR_TOP + 5)
     ticks = list(range(int(ymin), int(PSNR_TOP) + 1, 10))
     ax.set_yticks(ticks, [("identical" if t == PSNR_TOP else str(t)) for t in ticks])
