@@ -1,7 +1,10 @@
-"""RC_* constants with the vendor's names and values (generated from spec/CONSTANTS.md).
-
-Checked against the fact sheet by tests/rchal/test_spec_docs.py.
+"""RC_* constants with the vendor's names and values, transcribed from the team's fact sheet
+spec/CONSTANTS.md (the vendor's public headers); tests/rchal/test_spec_docs.py compares
+every value with it where the fact sheet is present. The register block offsets of
+REGMAP.h are not repeated here: they are the bases of ``rchal.spec.registers``, the one
+declaration of the register map.
 """
+from rchal.spec import registers as _registers
 
 
 # Version / boolean / clear mask / OES block flag
@@ -462,25 +465,18 @@ RC_REPLACE = 0x1E01
 RC_INCR = 0x1E02
 RC_DECR = 0x1E03
 
-# RC_* constants in other public headers
-RC_REG_OFFSET_INFO = 0x00000000
-RC_REG_OFFSET_CONFIG = 0x00000020
-RC_REG_OFFSET_CONTROL = 0x00000080
-RC_REG_OFFSET_OPTION = 0x00000100
-RC_REG_OFFSET_REPORT = 0x00001000
-RC_REG_OFFSET_AST = 0x00003000
-RC_REG_OFFSET_LIGHT = 0x00010000
-RC_REG_OFFSET_MATERIAL = 0x00020000
+# RC_* constants in other public headers: the register block offsets (REGMAP.h), the PCI
+# identity and the character device (driver.h)
+RC_REG_OFFSET_INFO = _registers.INFO.base
+RC_REG_OFFSET_CONFIG = _registers.CONFIG.base
+RC_REG_OFFSET_CONTROL = _registers.CONTROL.base
+RC_REG_OFFSET_OPTION = _registers.OPTION.base
+RC_REG_OFFSET_REPORT = _registers.REPORT.base
+RC_REG_OFFSET_AST = _registers.AST.base
+RC_REG_OFFSET_LIGHT = _registers.LIGHT.base
+RC_REG_OFFSET_MATERIAL = _registers.MATERIAL.base
 RC_VENDOR_ID = 0x1172
 RC_DEVICE_ID = 0x1000
 RC_CLASS_ID = 0x0380
 RC_MAJOR_NR = 240
 RC_MAX_DEVICE_COUNT = 32
-
-# Register-related enumerations (numeric values of C enums)
-
-# Limits and magic numbers
-
-# Linux driver ioctl numbers (`/dev/raycore_pcie`)
-
-# PCI subsystem IDs seen by the DDK/HAL

@@ -1,14 +1,10 @@
-"""The module-level rc* / rcu* functions: each registered entry point on the current context."""
+"""The module-level rc* / rcu* functions: each registered entry point on the calling thread's
+current context. Importing the modules of the entry points registers them."""
 from __future__ import annotations
 
 from . import (arrays, buffers, camera, draw, frame, lights, materials, matrices,  # noqa: F401
-               options, queries, textures)
+               options, queries, textures, unimplemented)
 from .entry import REGISTRY, current
-
-try:  # the stubs of unimplemented functions, when present
-    from . import unimplemented  # noqa: F401
-except ImportError:  # pragma: no cover
-    pass
 
 
 def _module_function(name: str, bound):
