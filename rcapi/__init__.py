@@ -12,6 +12,7 @@ from .functions import __all__ as _functions
 from .context import Context
 from .framework import FrameLog, RCFramework, RCFrameworkError, RunLog
 from .errors import RCError
+from .entry import ContextClosed
 from .entry import current as current_context
 
-__all__ = [n for n in dir(_constants) if n.startswith("RC_")] + list(_functions) + ["Context", "RCFramework"]
+__all__ = [n for n in dir(_constants) if n.startswith("RC_")] + list(_functions) + ["Context", "ContextClosed", "RCFramework"]

@@ -4,6 +4,9 @@ Python-level misuse that the C API could not even express (a string where an enu
 list where a number goes) raises ``TypeError``; a parameter array with fewer values than
 the parameter needs is ``RC_INVALID_VALUE`` (DESIGN 5), never a read past its end.
 Fixed-point arguments are signed S15.16 (DESIGN 5; the vendor reads them unsigned).
+A float argument (RCfloat, RCclampf, and the values of an ``f`` parameter array) must be a
+finite number that float32 holds: NaN, an infinity or a value over float32's maximum is
+``RC_INVALID_VALUE``, so a non-finite value never reaches the driver.
 """
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ import numpy as np
 from .errors import invalid_value
 
 FIXED_ONE = 65536.0
+F32_MAX = float(np.finfo(np.float32).max)
 
 
 def enum(value, what: str = "enum") -> int:
@@ -29,10 +33,18 @@ integer = enum
 
 
 def number(value, what: str = "argument") -> float:
-    """An RCfloat / RCclampf argument."""
+    """An RCfloat / RCclampf argument: a finite number within float32's range."""
     if isinstance(value, (numbers.Real, np.integer, np.floating)) and not isinstance(value, np.bool_):
-        return float(value)
+        v = float(value)
+        if not abs(v) <= F32_MAX:
+            raise invalid_value(f"{what} {v}: a float argument must be finite (|value| <= {F32_MAX:g})")
+        return v
     raise TypeError(f"{what} must be a number, not {type(value).__name__} {value!r}")
+
+
+def finite(a: np.ndarray) -> bool:
+    """Every value of ``a`` is finite and within float32's range (one pass; NaN fails it)."""
+    return a.size == 0 or bool(np.abs(a).max() <= F32_MAX)
 
 
 def int32(value: int) -> int:
@@ -92,7 +104,12 @@ def values(params, n: int, kind: str, what: str = "params") -> np.ndarray:
     a = a[:n]
     if kind == "x":
         return np.array([int32(v) for v in a.tolist()], dtype=np.float64) / FIXED_ONE
-    return a.astype(np.float64)
+    a = a.astype(np.float64)
+    if kind == "f" and not finite(a):
+        bad = a[~(np.abs(a) <= F32_MAX)][0]
+        raise invalid_value(f"{what} holds {float(bad)}: float parameters must be finite "
+                            f"(|value| <= {F32_MAX:g})")
+    return a
 
 
 def out(params, result: np.ndarray):

@@ -2,9 +2,11 @@
 
 A pointer is a Python buffer, or, while an RC_ARRAY_BUFFER is bound, a byte offset into
 that buffer object (GL semantics: the array keeps reading the object's current store, also
-after the buffer is unbound or its data replaced). The bytes are read as ``type`` says
-(little-endian), ``stride`` bytes apart (0 = tightly packed), at draw time. An array too
-short for the vertices a draw needs is RC_INVALID_VALUE, never a read past its end.
+after the buffer is unbound or its data replaced). It is read at draw time as ``type``
+says, ``stride`` bytes apart (0 = tightly packed), by the dtype rule of ``rcapi.typed``
+(memory is read as its bytes, a numpy array of other numbers is converted to the type). An
+array too short for the vertices a draw needs is RC_INVALID_VALUE, never a read past its
+end; ``check_extent`` makes that check from the sizes alone, before anything is read.
 
 Conversions to float (DESIGN 5: RC_BYTE signed; FIXED signed 16.16; normals honour type):
 positions and texture coordinates take integer values as they are; normals and colours of
@@ -16,18 +18,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import args
+from . import args, typed
 from .buffers import raw_bytes
-from .constants import (RC_ARRAY_BUFFER, RC_BYTE, RC_COLOR_ARRAY, RC_FIXED, RC_FLOAT, RC_INT,
+from .constants import (RC_ARRAY_BUFFER, RC_BYTE, RC_COLOR_ARRAY, RC_FIXED, RC_FLOAT,
                         RC_MATRIX_INDEX_ARRAY_OES, RC_NORMAL_ARRAY, RC_POINT_SIZE_ARRAY_OES,
                         RC_SHORT, RC_TEXTURE_COORD_ARRAY, RC_UNSIGNED_BYTE, RC_UNSIGNED_INT,
                         RC_UNSIGNED_SHORT, RC_VERTEX_ARRAY, RC_WEIGHT_ARRAY_OES)
 from .entry import api
-from .errors import invalid_enum, invalid_operation, invalid_value
-
-DTYPES = {RC_BYTE: np.dtype("i1"), RC_UNSIGNED_BYTE: np.dtype("u1"), RC_SHORT: np.dtype("<i2"),
-          RC_UNSIGNED_SHORT: np.dtype("<u2"), RC_INT: np.dtype("<i4"),
-          RC_UNSIGNED_INT: np.dtype("<u4"), RC_FIXED: np.dtype("<i4"), RC_FLOAT: np.dtype("<f4")}
+from .errors import constant_name, invalid_enum, invalid_operation, invalid_value
+from .typed import DTYPES
 
 
 @dataclass(frozen=True)
@@ -79,12 +78,29 @@ class ClientArray:
         self.size, self.type, self.stride = self.kind.default_size, RC_FLOAT, 0
         self.pointer, self.buffer, self.offset = None, 0, 0
 
-    def source(self, ctx) -> tuple[np.ndarray, int]:
-        """(bytes, start offset) the array reads from now."""
+    def _converted(self) -> bool:
+        """The pointer is a numpy array of values that are converted to the type."""
+        return not self.buffer and typed.is_values(self.pointer) \
+            and self.pointer.dtype != DTYPES[self.type]
+
+    def layout(self, ctx) -> tuple[int, int, int]:
+        """(bytes the array holds as its type reads them, start offset, stride), no copy."""
         if self.buffer:
-            store = ctx.buffers.objects[self.buffer].store
-            return (np.frombuffer(store, dtype=np.uint8) if store else np.zeros(0, np.uint8)), self.offset
-        return raw_bytes(self.pointer, f"{self.kind.name} pointer"), 0
+            return self.buffer_object(ctx).size, self.offset, self.effective_stride
+        if self._converted():
+            return self.pointer.size * DTYPES[self.type].itemsize, 0, self.effective_stride
+        return raw_bytes(self.pointer, f"{self.kind.name} pointer").size, 0, self.effective_stride
+
+    def buffer_object(self, ctx):
+        return ctx.buffers.objects[self.buffer]
+
+    def source(self, ctx, nbytes: int) -> np.ndarray:
+        """The array's bytes as its type reads them, at least the first ``nbytes`` of them."""
+        if self.buffer:
+            store = self.buffer_object(ctx).store
+            return np.frombuffer(store, dtype=np.uint8) if store else np.zeros(0, np.uint8)
+        return typed.declared_bytes(self.pointer, self.type, f"{self.kind.name} array",
+                                    -(-nbytes // DTYPES[self.type].itemsize))
 
 
 class ArrayState:
@@ -102,20 +118,29 @@ class ArrayState:
                 a.reset()
 
 
-def gather(raw: np.ndarray, offset: int, stride: int, size: int, dtype: np.dtype,
-           indices: np.ndarray, what: str) -> np.ndarray:
-    """(n, size) values of ``dtype`` for the vertices ``indices``; checks the bounds."""
-    n = len(indices)
-    if n == 0:
-        return np.zeros((0, size), dtype=dtype)
-    esize = size * dtype.itemsize
-    lo, hi = int(indices.min()), int(indices.max())
+def check_bounds(nbytes: int, offset: int, stride: int, esize: int, lo: int, hi: int,
+                 what: str) -> int:
+    """Bytes a read of vertices ``lo..hi`` needs from the start; RC_INVALID_VALUE past the end."""
     need = offset + hi * stride + esize
-    if lo < 0 or need > raw.size:
-        raise invalid_value(f"{what} array of {raw.size - offset} bytes is too short: vertex {hi} "
+    if lo < 0 or need > nbytes:
+        raise invalid_value(f"{what} array of {nbytes - offset} bytes is too short: vertex {hi} "
                             f"with stride {stride} needs {need - offset}")
+    return need
+
+
+def check_extent(ctx, which: int, lo: int, hi: int) -> None:
+    """The bounds check of a read of vertices ``lo..hi`` from the sizes alone (O(1))."""
+    a = ctx.arrays[which]
+    nbytes, offset, stride = a.layout(ctx)
+    check_bounds(nbytes, offset, stride, a.size * DTYPES[a.type].itemsize, lo, hi, a.kind.name)
+
+
+def gather(raw: np.ndarray, offset: int, stride: int, size: int, dtype: np.dtype,
+           indices: np.ndarray) -> np.ndarray:
+    """(n, size) values of ``dtype`` for the vertices ``indices`` (bounds checked before)."""
+    esize = size * dtype.itemsize
     pos = offset + indices.astype(np.int64)[:, None] * stride + np.arange(esize)
-    return np.ascontiguousarray(raw[pos]).view(dtype).reshape(n, size)
+    return np.ascontiguousarray(raw[pos]).view(dtype).reshape(len(indices), size)
 
 
 def to_float(values: np.ndarray, type_: int, normalized: bool) -> np.ndarray:
@@ -133,9 +158,14 @@ def to_float(values: np.ndarray, type_: int, normalized: bool) -> np.ndarray:
 def read(ctx, which: int, indices: np.ndarray) -> np.ndarray:
     """Float64 (n, size) values of an array for ``indices``."""
     a = ctx.arrays[which]
-    raw, offset = a.source(ctx)
     dtype = DTYPES[a.type]
-    vals = gather(raw, offset, a.effective_stride, a.size, dtype, indices, a.kind.name)
+    if len(indices) == 0:
+        vals = np.zeros((0, a.size), dtype=dtype)
+    else:
+        nbytes, offset, stride = a.layout(ctx)
+        need = check_bounds(nbytes, offset, stride, a.size * dtype.itemsize, int(indices.min()),
+                            int(indices.max()), a.kind.name)
+        vals = gather(a.source(ctx, need), offset, stride, a.size, dtype, indices)
     if which == RC_MATRIX_INDEX_ARRAY_OES:
         return vals.astype(np.int64)
     return to_float(vals, a.type, a.kind.normalized)
@@ -146,7 +176,7 @@ def read(ctx, which: int, indices: np.ndarray) -> np.ndarray:
 def _client_state(array) -> int:
     array = args.enum(array, "array")
     if array not in CLIENT_STATES:
-        raise invalid_enum(f"client array {array:#x}")
+        raise invalid_enum(f"client array {constant_name(array)}")
     return array
 
 
@@ -175,13 +205,14 @@ def set_pointer(ctx, which: int, size, type_, stride, pointer) -> None:
         raise invalid_operation(f"{kind.name} pointer while the matrix palette is disabled")
     size, type_, stride = args.integer(size, "size"), args.enum(type_, "type"), args.integer(stride, "stride")
     if type_ not in kind.types:
-        raise invalid_enum(f"{kind.name} array type {type_:#x}")
+        raise invalid_enum(f"{kind.name} array type {constant_name(type_)}: one of "
+                           f"{', '.join(constant_name(t) for t in kind.types)}")
     if size not in kind.sizes:
         raise invalid_value(f"{kind.name} array size {size}: expected one of {kind.sizes[0]}.."
                             f"{kind.sizes[-1]}" if len(kind.sizes) > 1 else
                             f"{kind.name} array size {size}: expected {kind.sizes[0]}")
     if stride < 0:
-        raise invalid_value(f"stride {stride}")
+        raise invalid_value(f"stride {stride}: must be >= 0")
     vbo = ctx.buffers.bound[RC_ARRAY_BUFFER]
     if vbo:
         if pointer is None:
@@ -199,7 +230,7 @@ def set_pointer(ctx, which: int, size, type_, stride, pointer) -> None:
         if isinstance(pointer, (int, np.integer)):
             raise TypeError(f"{kind.name} pointer: an int is a buffer offset and needs a bound "
                             "RC_ARRAY_BUFFER; pass a Python buffer (numpy array, bytes, ...)")
-        raw_bytes(pointer, f"{kind.name} pointer")  # TypeError now rather than at draw time
+        typed.check_pointer(pointer, type_, f"{kind.name} pointer")
     a = ctx.arrays[which]
     a.size, a.type, a.stride = size, type_, stride
     if vbo:

@@ -13,6 +13,15 @@ from .constants import RC_QUADS, RC_TRIANGLE_FAN, RC_TRIANGLE_STRIP, RC_TRIANGLE
 MODES = (RC_TRIANGLES, RC_TRIANGLE_STRIP, RC_TRIANGLE_FAN, RC_QUADS)
 
 
+def used_vertices(mode: int, n: int) -> int:
+    """How many leading vertices of ``n`` the mode's complete primitives use."""
+    if mode == RC_TRIANGLES:
+        return n // 3 * 3
+    if mode == RC_QUADS:
+        return n // 4 * 4
+    return n if n >= 3 else 0
+
+
 def triangles(mode: int, n: int) -> np.ndarray:
     """(T, 3) positions 0..n-1 in the vertex sequence of each triangle."""
     if mode == RC_TRIANGLES:

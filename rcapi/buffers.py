@@ -11,12 +11,15 @@ import numpy as np
 
 from . import args
 from .constants import (RC_ARRAY_BUFFER, RC_BUFFER_SIZE, RC_BUFFER_USAGE, RC_DYNAMIC_DRAW,
-                        RC_ELEMENT_ARRAY_BUFFER, RC_STATIC_DRAW)
+                        RC_ELEMENT_ARRAY_BUFFER, RC_OUT_OF_MEMORY, RC_STATIC_DRAW)
 from .entry import api
-from .names import lowest_free_names
-from .errors import invalid_enum, invalid_operation, invalid_value
+from .names import count, lowest_free_names, names_arg
+from .errors import RCError, constant_name, invalid_enum, invalid_operation, invalid_value
 
 TARGETS = (RC_ARRAY_BUFFER, RC_ELEMENT_ARRAY_BUFFER)
+MAX_BUFFER_SIZE = 2 ** 31 - 1
+"""The largest store: RCsizeiptr is a signed 32-bit size on the vendor's target; larger is
+RC_OUT_OF_MEMORY before anything is allocated (as is a failed host allocation)."""
 USAGES = (RC_STATIC_DRAW, RC_DYNAMIC_DRAW)
 
 
@@ -60,37 +63,17 @@ class BufferState:
         name = self.bound[target]
         return self.objects[name] if name else None
 
-    def lowest_free(self, n: int) -> list[int]:
-        return lowest_free_names(self.objects, n)
-
 
 def _target(target) -> int:
     target = args.enum(target, "target")
     if target not in TARGETS:
-        raise invalid_enum(f"buffer target {target:#x}")
+        raise invalid_enum(f"buffer target {constant_name(target)}")
     return target
-
-
-def _names(n, buffers, what) -> list[int]:
-    n = args.integer(n, "n")
-    if n < 0:
-        raise invalid_value(f"n = {n}")
-    if n == 0:
-        return []
-    if buffers is None:
-        raise invalid_value(f"{what} is NULL")
-    names = [args.enum(b, what) for b in list(buffers)[:n]]
-    if len(names) < n:
-        raise invalid_value(f"{what} has {len(names)} names, n = {n}")
-    return names
 
 
 @api(on_error=lambda n, *a: [])
 def rcGenBuffers(ctx, n, buffers=None) -> list[int]:
-    n = args.integer(n, "n")
-    if n < 0:
-        raise invalid_value(f"n = {n}")
-    names = ctx.buffers.lowest_free(n)
+    names = lowest_free_names(ctx.buffers.objects, count(n))
     for name in names:
         ctx.buffers.objects[name] = BufferObject()
     if buffers is not None:
@@ -100,9 +83,8 @@ def rcGenBuffers(ctx, n, buffers=None) -> list[int]:
 
 @api
 def rcDeleteBuffers(ctx, n, buffers) -> None:
-    names = _names(n, buffers, "buffers")
     bs = ctx.buffers
-    for name in names:
+    for name in names_arg(n, buffers, "buffers"):
         if name == 0 or name not in bs.objects:
             continue
         if bs.bound[RC_ARRAY_BUFFER] == name:
@@ -135,7 +117,7 @@ def rcBufferData(ctx, target, size, data, usage) -> None:
     size = args.integer(size, "size")
     usage = args.enum(usage, "usage")
     if usage not in USAGES:
-        raise invalid_enum(f"buffer usage {usage:#x}")
+        raise invalid_enum(f"buffer usage {constant_name(usage)}")
     if size <= 0:
         raise invalid_value(f"buffer size {size}")
     raw = None if data is None else raw_bytes(data, "data")
@@ -144,8 +126,13 @@ def rcBufferData(ctx, target, size, data, usage) -> None:
     obj = ctx.buffers.bound_object(target)
     if obj is None:
         raise invalid_operation("no buffer bound to the target")
-    obj.store = bytearray(size) if raw is None else bytearray(raw[:size].tobytes())
-    obj.usage = usage
+    if size > MAX_BUFFER_SIZE:
+        raise RCError(RC_OUT_OF_MEMORY, f"buffer size {size}: at most {MAX_BUFFER_SIZE} bytes")
+    try:
+        store = bytearray(size) if raw is None else bytearray(raw[:size])
+    except MemoryError:
+        raise RCError(RC_OUT_OF_MEMORY, f"no host memory for a buffer of {size} bytes") from None
+    obj.store, obj.usage = store, usage
 
 
 @api
@@ -178,5 +165,5 @@ def rcGetBufferParameteriv(ctx, target, pname, params=None):
     elif pname == RC_BUFFER_USAGE:
         v = obj.usage
     else:
-        raise invalid_enum(f"buffer parameter {pname:#x}")
+        raise invalid_enum(f"buffer parameter {constant_name(pname)}")
     return args.out(params, np.array([v], dtype=np.int32))

@@ -61,8 +61,6 @@ def _frustum(ctx, l, r, b, t, n, f) -> None:
     if not (n > 0 and f > 0) or l == r or b == t or n == f:
         raise invalid_value(f"frustum ({l}, {r}, {b}, {t}, {n}, {f}): needs near > 0, far > 0, "
                             "left != right, bottom != top, near != far")
-    if not all(math.isfinite(v) for v in (l, r, b, t, n)):
-        raise invalid_value("frustum with a non-finite value")
     ctx.camera.set_extent(abs(r - l), abs(t - b), n)
 
 
@@ -99,11 +97,9 @@ def rcuPerspective(ctx, fovy, aspect, zNear, zFar) -> None:
 def rcuLookAt(ctx, eyex, eyey, eyez, centerx, centery, centerz, upx, upy, upz) -> None:
     v = [args.number(a) for a in (eyex, eyey, eyez, centerx, centery, centerz, upx, upy, upz)]
     eye, center, up = np.array(v[0:3]), np.array(v[3:6]), np.array(v[6:9])
-    if not np.all(np.isfinite(v)):
-        raise invalid_value("rcuLookAt with a non-finite value")
     back = eye - center
     if not np.linalg.norm(back) > 0:
-        raise invalid_value(f"rcuLookAt eye {tuple(eye)} equals center: no view direction")
+        raise invalid_value(f"rcuLookAt eye {tuple(v[0:3])} equals center: no view direction")
     if not np.linalg.norm(np.cross(up, back)) > 1e-12 * np.linalg.norm(up) * np.linalg.norm(back):
-        raise invalid_value(f"rcuLookAt up {tuple(up)} is null or parallel to the view direction")
+        raise invalid_value(f"rcuLookAt up {tuple(v[6:9])} is null or parallel to the view direction")
     ctx.camera.eye, ctx.camera.center, ctx.camera.up = tuple(v[0:3]), tuple(v[3:6]), tuple(v[6:9])

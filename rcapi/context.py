@@ -3,8 +3,11 @@
     with Context(400, 240) as ctx:        # current inside the block
         rcViewport(0, 0, 400, 240) ...
 
-A Context is current from its creation (and again inside ``with``); the module-level rc*
-functions act on the current context, and each is also a method: ``ctx.rcFinish()``.
+A Context is current in the thread that makes it from its creation (and again inside
+``with``, in the thread that enters it); the module-level rc* functions act on the calling
+thread's current context (``rcapi.entry``), and each is also a method: ``ctx.rcFinish()``.
+``close()`` (and leaving ``with``) releases the device; any rc* call on a closed context
+raises ``ContextClosed``.
 Its width and height are its surface, as an EGL surface is: the viewport starts as
 (0, 0, width, height). ``device`` is a device URL (else RC_DEVICE, else inproc://);
 ``render=False`` makes a context without a device: every call behaves the same, rcFinish
@@ -48,6 +51,7 @@ class Context:
         if precision is not None and precision not in VARIANTS:
             raise ValueError(f"precision {precision!r}: expected one of {', '.join(VARIANTS)}")
         self.width, self.height = width, height
+        self.closed = False
         self.errors = ErrorSlot()
         self.matrices = MatrixState()
         self.camera = CameraState(width, height)
@@ -111,7 +115,9 @@ class Context:
         self._precision = name
 
     def close(self) -> None:
-        """Release the device link (the context stays usable without rendering)."""
+        """Release the device link; every later rc* call on this context raises
+        ``ContextClosed`` (closing twice is harmless)."""
+        self.closed = True
         if self.driver is not None:
             try:
                 self.driver.hal.close()
@@ -124,5 +130,5 @@ class Context:
         return self.frame.dynamic_set()
 
     def __repr__(self) -> str:
-        return (f"Context({self.width}x{self.height}, "
-                f"{'no device' if self.driver is None else 'device'})")
+        state = "closed" if self.closed else "no device" if self.driver is None else "device"
+        return f"Context({self.width}x{self.height}, {state})"

@@ -14,14 +14,13 @@ import numpy as np
 
 from rcddk.scene import TriangleSet
 
-from . import args, arrays, assembly
-from .buffers import raw_bytes
+from . import args, arrays, assembly, typed
 from .constants import (RC_BYTE, RC_COLOR_ARRAY, RC_ELEMENT_ARRAY_BUFFER, RC_INT,
                         RC_MATRIX_INDEX_ARRAY_OES, RC_NORMAL_ARRAY, RC_SHORT,
                         RC_TEXTURE_COORD_ARRAY, RC_UNSIGNED_BYTE, RC_UNSIGNED_INT,
                         RC_UNSIGNED_SHORT, RC_VERTEX_ARRAY, RC_WEIGHT_ARRAY_OES)
 from .entry import api
-from .errors import invalid_enum, invalid_operation, invalid_value
+from .errors import constant_name, invalid_enum, invalid_operation, invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 from .matrices import PALETTE_SIZE, normal_matrix
 
@@ -29,6 +28,7 @@ INDEX_DTYPES = {RC_UNSIGNED_BYTE: np.dtype("u1"), RC_BYTE: np.dtype("u1"),
                 RC_UNSIGNED_SHORT: np.dtype("<u2"), RC_SHORT: np.dtype("<u2"),
                 RC_UNSIGNED_INT: np.dtype("<u4"), RC_INT: np.dtype("<u4")}
 SHADED_ARRAYS = (RC_VERTEX_ARRAY, RC_NORMAL_ARRAY, RC_TEXTURE_COORD_ARRAY, RC_COLOR_ARRAY)
+SKIN_ARRAYS = (RC_MATRIX_INDEX_ARRAY_OES, RC_WEIGHT_ARRAY_OES)
 
 
 def _homogeneous(v: np.ndarray) -> np.ndarray:
@@ -43,12 +43,18 @@ def _project(h: np.ndarray) -> np.ndarray:
     return np.where((w != 0) & (w != 1), h[:, :3] / np.where(w == 0, 1, w), h[:, :3])
 
 
+def _skinned(ctx) -> bool:
+    """The draw's positions go through the matrix palette (its two arrays are set)."""
+    ia, wa = ctx.arrays[RC_MATRIX_INDEX_ARRAY_OES], ctx.arrays[RC_WEIGHT_ARRAY_OES]
+    return ctx.matrices.palette_enabled and not (ia.is_null or wa.is_null or ia.size == 0
+                                                  or wa.size == 0)
+
+
 def _skin(ctx, ids: np.ndarray):
     """Per-vertex blended palette matrices (U, 4, 4) and normal matrices, or None."""
-    ms = ctx.matrices
-    ia, wa = ctx.arrays[RC_MATRIX_INDEX_ARRAY_OES], ctx.arrays[RC_WEIGHT_ARRAY_OES]
-    if not ms.palette_enabled or ia.is_null or wa.is_null or ia.size == 0 or wa.size == 0:
+    if not _skinned(ctx):
         return None
+    ms = ctx.matrices
     idx = arrays.read(ctx, RC_MATRIX_INDEX_ARRAY_OES, ids)
     w = arrays.read(ctx, RC_WEIGHT_ARRAY_OES, ids)
     k = min(idx.shape[1], w.shape[1])
@@ -89,13 +95,33 @@ def _base_lod(v: np.ndarray, uv: np.ndarray, tex_size, pixel_size) -> np.ndarray
     return np.where(ok, np.sqrt(np.divide(num, a_xyz, out=np.ones_like(num), where=ok)), 1.0)
 
 
-def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
-    """The world-space triangles of one draw; None when it draws nothing. No state changes."""
+def arrays_read(ctx) -> tuple[int, ...]:
+    """The arrays a draw reads; () when it draws nothing (no vertex array, or a NULL one)."""
     arr = ctx.arrays
     if not arr[RC_VERTEX_ARRAY].enabled:
-        return None
+        return ()
     if any(arr[k].enabled and arr[k].is_null for k in SHADED_ARRAYS):
+        return ()
+    read = tuple(k for k in SHADED_ARRAYS if arr[k].enabled)
+    return read + SKIN_ARRAYS if _skinned(ctx) else read
+
+
+def _not_finite(what: str):
+    return invalid_value(f"the draw's {what} are not finite after the transform (NaN, an infinity "
+                         f"or beyond float32's range of {args.F32_MAX:g}): nothing is drawn")
+
+
+@np.errstate(invalid="ignore", over="ignore")  # non-finite results are checked, not warned of
+def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
+    """The world-space triangles of one draw; None when it draws nothing. No state changes.
+
+    Positions, normals and texture coordinates that are not finite after their transforms
+    are RC_INVALID_VALUE (one reduction each over the draw's distinct vertices), so no
+    non-finite value ever reaches the driver.
+    """
+    if not arrays_read(ctx):
         return None
+    arr = ctx.arrays
     tri = assembly.triangles(mode, len(vertex_ids))
     if len(tri) == 0:
         return None
@@ -118,21 +144,31 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
         world = _project(np.einsum("uij,uj->ui", skin[0], pos))
         if nrm is not None:
             nrm = np.einsum("uij,uj->ui", skin[1], nrm)
+    if not args.finite(world):
+        raise _not_finite("positions")
+    if nrm is not None and not args.finite(nrm):
+        raise _not_finite("normals")
     tm = ctx.matrices.texture
     if tc is None:
         tc = np.tile([0.0, 0.0, 0.0, 1.0], (len(ids), 1))
     st = tc @ tm.T
     q = st[:, 3:4]
     uv = np.where(q != 0, st[:, :2] / np.where(q == 0, 1, q), st[:, :2])
+    if not args.finite(uv):
+        raise _not_finite("texture coordinates")
     v = world[inv]
     uvt = uv[inv]
     m = ctx.materials.cur
     normals = None if nrm is None else nrm[inv]
     if m.slots[NORMAL_SLOT].enabled:
         normals = _tangent_frame(v, uvt)
+        if not args.finite(normals):
+            raise _not_finite("tangent frames")
     dtex = m.slots[DIFFUSE_SLOT].texture
     lod = _base_lod(v, uvt, dtex.size, ctx.camera.pixel_size) if dtex is not None and dtex.has_image \
         else None
+    if lod is not None and not args.finite(lod):
+        raise _not_finite("texture LOD bases")
     n = len(v)
     return TriangleSet(v, material=np.full(n, ctx.materials.current), normals=normals, uvs=uvt,
                        flags=np.full(n, ctx.options.primitive_flags), base_lod=lod)
@@ -141,7 +177,7 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
 def _mode(mode) -> int:
     mode = args.enum(mode, "mode")
     if mode not in assembly.MODES:
-        raise invalid_enum(f"draw mode {mode:#x}: RC_TRIANGLES, RC_TRIANGLE_STRIP, "
+        raise invalid_enum(f"draw mode {constant_name(mode)}: RC_TRIANGLES, RC_TRIANGLE_STRIP, "
                            "RC_TRIANGLE_FAN or RC_QUADS")
     return mode
 
@@ -154,7 +190,13 @@ def rcDrawArrays(ctx, mode, first, count) -> None:
         raise invalid_value(f"count {count}")
     if first < 0:
         raise invalid_value(f"first {first}: the arrays are never read before their start")
-    tris = triangles_for(ctx, mode, first + np.arange(count, dtype=np.int64))
+    used = assembly.used_vertices(mode, count)
+    read = arrays_read(ctx)
+    if not (used and read):
+        return
+    for which in read:  # the counts against the arrays before anything is allocated
+        arrays.check_extent(ctx, which, first, first + used - 1)
+    tris = triangles_for(ctx, mode, first + np.arange(used, dtype=np.int64))
     if tris is not None:
         ctx.frame.add(tris)
 
@@ -180,11 +222,15 @@ def rcDrawElements(ctx, mode, count, type, indices) -> None:
             raise invalid_operation("indices is NULL")
         if isinstance(indices, (int, np.integer)):
             raise TypeError("indices: an int is an offset and needs a bound RC_ELEMENT_ARRAY_BUFFER")
-        raw, offset = raw_bytes(indices, "indices"), 0
     type_ = args.enum(type, "type")
     if type_ not in INDEX_DTYPES:
-        raise invalid_enum(f"index type {type_:#x}")
+        raise invalid_enum(f"index type {constant_name(type_)}: RC_UNSIGNED_BYTE, RC_UNSIGNED_SHORT "
+                           "or RC_UNSIGNED_INT (or their signed names, read unsigned)")
     dt = INDEX_DTYPES[type_]
+    if not ebo:
+        typed.check_pointer(indices, type_, "indices")
+        raw = typed.declared_bytes(indices, type_, "indices", count)
+        offset = 0
     if offset < 0 or offset + count * dt.itemsize > raw.size:
         raise invalid_value(f"indices hold {max(raw.size - offset, 0)} bytes; {count} indices of "
                             f"{dt.itemsize} bytes needed")

@@ -1,20 +1,30 @@
-"""Entry points: the registry of rc* functions and the current context.
+"""Entry points: the registry of rc* functions and the current context of each thread.
 
 Each API function is written once, as ``def rcName(ctx, ...)`` in the module of its
 concern, and registered with ``@api``. ``rcapi.functions`` turns every registered function
-into a module-level ``rcName(...)`` acting on the current context, and a ``Context``
-exposes the same functions as methods (``ctx.rcName(...)``). The dispatcher records an
-``RCError`` in the context's error slot and returns the function's error value.
+into a module-level ``rcName(...)`` acting on the calling thread's current context, and a
+``Context`` exposes the same functions as methods (``ctx.rcName(...)``). The dispatcher
+refuses a closed context (``ContextClosed``), records an ``RCError`` in the context's
+error slot and returns the function's error value.
+
+The current context is per thread, as EGL's ``eglMakeCurrent`` makes it: a context made
+or entered (``with``) in one thread is current in that thread only, so two threads with
+their own contexts never draw into each other's frames.
 """
 from __future__ import annotations
 
 import functools
+import threading
 from typing import Any, Callable
 
 from .errors import RCError
 
 REGISTRY: dict[str, Callable[..., Any]] = {}
-_current = None
+_local = threading.local()
+
+
+class ContextClosed(RuntimeError):
+    """An rc* function was called on a context after its ``close()``."""
 
 
 def api(fn: Callable[..., Any] | None = None, *, on_error: Any = None):
@@ -22,6 +32,9 @@ def api(fn: Callable[..., Any] | None = None, *, on_error: Any = None):
     def deco(f):
         @functools.wraps(f)
         def bound(ctx, *args, **kwargs):
+            if ctx.closed:
+                raise ContextClosed(f"{f.__name__} on {ctx!r}: the context was closed; make a "
+                                    "new Context")
             try:
                 return f(ctx, *args, **kwargs)
             except RCError as e:
@@ -35,19 +48,19 @@ def api(fn: Callable[..., Any] | None = None, *, on_error: Any = None):
 
 
 def current():
-    """The current context; a default one (800x480) is made on first use."""
-    global _current
-    if _current is None:
+    """The calling thread's current context; a default one (800x480) is made on first use."""
+    ctx = peek_current()
+    if ctx is None:
         from .context import Context
-        Context()
-    return _current
+        ctx = Context()
+    return ctx
 
 
 def make_current(ctx) -> None:
-    global _current
-    _current = ctx
+    """Make ``ctx`` (or None) the calling thread's current context."""
+    _local.current = ctx
 
 
 def peek_current():
-    """The current context or None, without creating one."""
-    return _current
+    """The calling thread's current context or None, without creating one."""
+    return getattr(_local, "current", None)

@@ -6,6 +6,9 @@ raises an error changes no state. ``rcGetError`` returns the slot and clears it.
 """
 from __future__ import annotations
 
+import functools
+
+from . import constants
 from .constants import (RC_INVALID_ENUM, RC_INVALID_OPERATION, RC_INVALID_VALUE, RC_NO_ERROR,
                         RC_OUT_OF_MEMORY, RC_STACK_OVERFLOW, RC_STACK_UNDERFLOW)
 
@@ -53,3 +56,19 @@ def invalid_value(why: str) -> RCError:
 
 def invalid_operation(why: str) -> RCError:
     return RCError(RC_INVALID_OPERATION, why)
+
+
+@functools.lru_cache(maxsize=1)
+def _names_by_value() -> dict[int, list[str]]:
+    out: dict[int, list[str]] = {}
+    for name, value in vars(constants).items():
+        if name.startswith("RC_") and isinstance(value, int):
+            out.setdefault(value, []).append(name)
+    return out
+
+
+def constant_name(value: int) -> str:
+    """How a message shows an enum: its RC_* name when one constant alone has that value
+    (``RC_FLOAT``), else the number in hex (``0x1234``)."""
+    names = _names_by_value().get(value, [])
+    return names[0] if len(names) == 1 else f"{value:#x}"

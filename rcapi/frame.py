@@ -7,22 +7,33 @@ others are dynamic and last one frame. rcFinish hands the frame to the driver (c
 lights, materials, textures, options as they are now), renders, keeps the image for
 rcReadPixels, and resets the modelview and texture matrices. ``Context.last_frame`` keeps
 what the driver was given, so tests can check the geometry without rendering.
+
+A failure below the API inside rcFinish or rcStaticSceneEnd is an error code, never an
+exception that leaves the context stuck (``driver_errors``): device or host memory
+exhausted is RC_OUT_OF_MEMORY, a value the driver refuses RC_INVALID_VALUE, an error the
+device reports for the frame RC_INVALID_OPERATION. rcFinish consumes the frame all the
+same (the dynamic geometry is dropped, the matrices reset, and the frame has no image:
+rcReadPixels reads 0). rcStaticSceneEnd closes the static scene and discards the draws
+since rcStaticSceneBegin: the static scene stays what it was before (empty if even that no
+longer fits). A failed link (``rchal`` ``TransportError``) is no API error: it propagates,
+after the same clean-up, so the application can reconnect.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import contextlib
+from dataclasses import dataclass
 
 import numpy as np
 
-from rcddk.heap import OutOfDeviceMemory
+from rcddk.driver import DeviceError
 from rcddk.scene import Camera, Light, Material, Options, TriangleSet
 from rcddk.textures import release_texture, texture_word, upload_texture
 
 from . import args
-from .constants import (RC_CLAMP_TO_EDGE, RC_INVALID_OPERATION, RC_MIRRORED_REPEAT,
-                        RC_OUT_OF_MEMORY, RC_RGB, RC_RGBA, RC_UNSIGNED_BYTE)
+from .constants import (RC_CLAMP_TO_EDGE, RC_INVALID_OPERATION, RC_INVALID_VALUE,
+                        RC_MIRRORED_REPEAT, RC_OUT_OF_MEMORY, RC_RGB, RC_RGBA, RC_UNSIGNED_BYTE)
 from .entry import api
-from .errors import RCError, invalid_enum, invalid_value
+from .errors import RCError, constant_name, invalid_enum, invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT, MaterialState, bind
 
 
@@ -125,36 +136,49 @@ def _options(ctx) -> Options:
                    extra={"clear_alpha": o.clear_color[3]})
 
 
-def finish(ctx) -> FrameRecord:
-    fr = ctx.frame
-    if fr.in_static:
-        raise RCError(RC_INVALID_OPERATION, "rcFinish between rcStaticSceneBegin and rcStaticSceneEnd")
-    w, h = ctx.camera.viewport[2], ctx.camera.viewport[3]
-    dyn = fr.dynamic_set()
+@contextlib.contextmanager
+def driver_errors(what: str):
+    """The driver's and the host's failures as the API's error codes (see the docstring)."""
     try:
-        mats = ctx.sync.sync_materials(ctx.materials)
-    except OutOfDeviceMemory as e:
-        raise RCError(RC_OUT_OF_MEMORY, str(e)) from None
-    rec = FrameRecord(fr.static, dyn, ctx.camera.driver_camera(), ctx.lights.driver_lights(), mats,
-                      _options(ctx), w, h)
+        yield
+    except MemoryError as e:  # rcddk's OutOfDeviceMemory, or the host's
+        raise RCError(RC_OUT_OF_MEMORY, f"{what}: {type(e).__name__}: {e}") from None
+    except ValueError as e:
+        raise RCError(RC_INVALID_VALUE, f"{what}: the driver refused a value: {e}") from None
+    except DeviceError as e:
+        raise RCError(RC_INVALID_OPERATION, f"{what}: {e}") from None
+
+
+def _render(ctx, dyn: TriangleSet) -> FrameRecord:
+    w, h = ctx.camera.viewport[2], ctx.camera.viewport[3]
+    rec = FrameRecord(ctx.frame.static, dyn, ctx.camera.driver_camera(), ctx.lights.driver_lights(),
+                      ctx.sync.sync_materials(ctx.materials), _options(ctx), w, h)
+    ctx.last_frame = rec
     d = ctx.driver
     if d is not None:
         if w and h:
             if (d.width, d.height) != (w, h):
                 d.set_resolution(w, h)
             d.camera, d.options, d.lights = rec.camera, rec.options, rec.lights
-            try:
-                rec.image = d.render(dyn if len(dyn) else None)
-            except OutOfDeviceMemory as e:
-                raise RCError(RC_OUT_OF_MEMORY, str(e)) from None
+            rec.image = d.render(dyn if len(dyn) else None)
             rec.times = d.times
         else:
             rec.image = np.zeros((h, w, 3), np.uint8)
         ctx.framebuffer = rec.image
-    fr.dynamic = []
-    ctx.matrices.reset_frame()
-    ctx.last_frame = rec
     return rec
+
+
+def finish(ctx) -> FrameRecord:
+    fr = ctx.frame
+    if fr.in_static:
+        raise RCError(RC_INVALID_OPERATION, "rcFinish between rcStaticSceneBegin and rcStaticSceneEnd")
+    ctx.framebuffer = None
+    try:
+        with driver_errors("rcFinish"):
+            return _render(ctx, fr.dynamic_set())
+    finally:  # the frame is consumed, rendered or not
+        fr.dynamic = []
+        ctx.matrices.reset_frame()
 
 
 @api
@@ -176,17 +200,33 @@ def rcStaticSceneBegin(ctx) -> None:
 @api
 def rcStaticSceneEnd(ctx) -> None:
     fr = ctx.frame
-    if not fr.in_static or not any(len(t) for t in fr.pending):
-        fr.in_static, fr.pending = False, []
+    pending = fr.pending if fr.in_static else []
+    fr.in_static, fr.pending = False, []
+    if not any(len(t) for t in pending):
         return
-    static = TriangleSet.concat([fr.static, *fr.pending])
-    if ctx.driver is not None:
-        try:
-            ctx.driver.set_static(static)
-        except OutOfDeviceMemory as e:
-            raise RCError(RC_OUT_OF_MEMORY, str(e)) from None
-    fr.static, fr.pending, fr.in_static = static, [], False
     ctx.matrices.reset_frame()
+    try:
+        with driver_errors("rcStaticSceneEnd"):
+            static = TriangleSet.concat([fr.static, *pending])
+            if ctx.driver is not None:
+                ctx.driver.set_static(static)
+    except RCError:
+        _restore_static(ctx)
+        raise
+    fr.static = static
+
+
+def _restore_static(ctx) -> None:
+    """After a failed rcStaticSceneEnd: the device's static scene as it was, else none."""
+    fr = ctx.frame
+    if ctx.driver is None:
+        return
+    try:
+        with driver_errors("rcStaticSceneEnd"):
+            ctx.driver.set_static(fr.static if len(fr.static) else None)
+    except RCError:
+        ctx.driver.set_static(None)
+        fr.static = _empty()
 
 
 @api
@@ -202,19 +242,22 @@ def rcSceneAllInit(ctx) -> None:
 def rcReadPixels(ctx, x, y, width, height, format, type, pixels=None):
     """The extension: the last frame's pixels, rows top to bottom; (x, y) is the lower-left
     corner in GL window coordinates (y = 0 is the bottom row). Pixels outside the frame
-    read as 0; RGBA gives alpha 255."""
+    read as 0; RGBA gives alpha 255. The size is at most the surface (the context's size,
+    or the last frame's when the viewport made it larger), checked before any allocation."""
     x, y = args.integer(x, "x"), args.integer(y, "y")
     width, height = args.integer(width, "width"), args.integer(height, "height")
     fmt, type_ = args.enum(format, "format"), args.enum(type, "type")
     if fmt not in (RC_RGB, RC_RGBA):
-        raise invalid_enum(f"format {fmt:#x}: RC_RGB or RC_RGBA")
+        raise invalid_enum(f"format {constant_name(fmt)}: RC_RGB or RC_RGBA")
     if type_ != RC_UNSIGNED_BYTE:
-        raise invalid_enum(f"type {type_:#x}: RC_UNSIGNED_BYTE")
-    if width < 0 or height < 0:
-        raise invalid_value(f"size {width}x{height}")
+        raise invalid_enum(f"type {constant_name(type_)}: RC_UNSIGNED_BYTE")
+    img = ctx.framebuffer
+    sw, sh = max(ctx.width, 0 if img is None else img.shape[1]), \
+        max(ctx.height, 0 if img is None else img.shape[0])
+    if not (0 <= width <= sw and 0 <= height <= sh):
+        raise invalid_value(f"size {width}x{height}: at most the surface, {sw}x{sh}")
     comps = 3 if fmt == RC_RGB else 4
     out = np.zeros((height, width, comps), np.uint8)
-    img = ctx.framebuffer
     if img is not None and width and height:
         fh, fw = img.shape[:2]
         # output row i is window row y + height - 1 - i, i.e. image row fh - y - height + i

@@ -23,7 +23,7 @@ from .constants import (RC_AMBIENT, RC_ATTENUATION_RANGE, RC_CONSTANT_ATTENUATIO
                         RC_SPOT_EXPONENT, RC_SPOT_INNER_CONE, RC_SPOT_OUTER_CONE,
                         RC_START_ATTENUATION)
 from .entry import api
-from .errors import invalid_enum, invalid_value
+from .errors import constant_name, invalid_enum, invalid_value
 
 MAX_LIGHTS = 8
 SCALARS = (RC_SPOT_EXPONENT, RC_SPOT_INNER_CONE, RC_SPOT_OUTER_CONE, RC_SPOT_CUTOFF,
@@ -89,7 +89,7 @@ class LightTable:
 def light_index(light) -> int:
     i = args.enum(light, "light") - RC_LIGHT0
     if not 0 <= i < MAX_LIGHTS:
-        raise invalid_enum(f"light {light:#x}: RC_LIGHT0..RC_LIGHT7")
+        raise invalid_enum(f"light {constant_name(light)}: RC_LIGHT0..RC_LIGHT7")
     return i
 
 
@@ -126,7 +126,7 @@ def _lightf(ctx, light, pname, v: float) -> None:
         _check_scalar(pname, v)  # checked before the light index, as the vendor does
     i = light_index(light)
     if pname not in SCALARS:
-        raise invalid_enum(f"scalar light parameter {pname:#x}")
+        raise invalid_enum(f"scalar light parameter {constant_name(pname)}")
     _set_scalar(ctx.lights.lights[i], pname, v)
 
 
@@ -150,7 +150,7 @@ def _lightv(ctx, light, pname, params, kind: str) -> None:
         return
     i = light_index(light)
     if pname not in VECTORS:
-        raise invalid_enum(f"light parameter {pname:#x}")
+        raise invalid_enum(f"light parameter {constant_name(pname)}")
     v = args.values(params, VECTOR_MIN[pname], kind)
     s = ctx.lights.lights[i]
     mv = ctx.matrices.modelview
@@ -158,13 +158,18 @@ def _lightv(ctx, light, pname, params, kind: str) -> None:
         full = args.values(params, 4, kind) if _count(params) >= 4 else np.append(v, 1.0)
         setattr(s, {RC_AMBIENT: "ambient", RC_DIFFUSE: "diffuse", RC_SPECULAR: "specular"}[pname],
                 tuple(float(c) for c in full))
-    elif pname == RC_POSITION:
-        s.position = tuple(float(c) for c in mv @ v)
-    elif pname == RC_SPOT_DIRECTION:
-        s.direction = tuple(float(c) for c in mv[:3, :3] @ v)
+    elif pname in (RC_POSITION, RC_SPOT_DIRECTION):
+        world = mv @ v if pname == RC_POSITION else mv[:3, :3] @ v
+        if not args.finite(world):
+            raise invalid_value(f"light {'position' if pname == RC_POSITION else 'direction'} "
+                                f"{tuple(v.tolist())} is not finite after the modelview")
+        if pname == RC_POSITION:
+            s.position = tuple(world.tolist())
+        else:
+            s.direction = tuple(world.tolist())
     else:  # RC_ATTENUATION_RANGE
         if not (v[0] >= 0 and v[1] >= 0):
-            raise invalid_value(f"attenuation range {tuple(v)}: must be >= 0")
+            raise invalid_value(f"attenuation range {tuple(v.tolist())}: must be >= 0")
         s.start, s.end = float(v[0]), float(v[1])
 
 
@@ -197,7 +202,7 @@ def light_values(ctx, light, pname) -> np.ndarray:
              RC_END_ATTENUATION: (s.end,), RC_CONSTANT_ATTENUATION: (s.weights[0],),
              RC_LINEAR_ATTENUATION: (s.weights[1],), RC_QUADRATIC_ATTENUATION: (s.weights[2],)}
     if pname not in table:
-        raise invalid_enum(f"light parameter {pname:#x}")
+        raise invalid_enum(f"light parameter {constant_name(pname)}")
     return np.array(table[pname], dtype=np.float64)
 
 

@@ -14,12 +14,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import args
-from .constants import (RC_AMBIENT, RC_AMBIENT_AND_DIFFUSE, RC_BACK, RC_CLAMP_TO_EDGE, RC_DIFFUSE,
-                        RC_EMISSION, RC_FRONT, RC_FRONT_AND_BACK, RC_REFLECTION, RC_REFRACTION_INDEX,
-                        RC_REPEAT, RC_SHININESS, RC_SPECULAR, RC_SPECULAR_LEVEL, RC_TRANSMITTANCE)
+from .constants import (RC_AMBIENT, RC_AMBIENT_AND_DIFFUSE, RC_BACK, RC_DIFFUSE, RC_EMISSION,
+                        RC_FRONT, RC_FRONT_AND_BACK, RC_OUT_OF_MEMORY, RC_REFLECTION,
+                        RC_REFRACTION_INDEX, RC_REPEAT, RC_SHININESS, RC_SPECULAR,
+                        RC_SPECULAR_LEVEL, RC_TRANSMITTANCE)
 from .entry import api
-from .constants import RC_OUT_OF_MEMORY
-from .errors import RCError, invalid_enum, invalid_value
+from .errors import RCError, constant_name, invalid_enum, invalid_value
+from .names import count, lowest_free_names, names_arg
 
 MATERIAL_COUNT = 512
 DIFFUSE_SLOT, NORMAL_SLOT = 0, 1
@@ -71,12 +72,6 @@ class MaterialTable:
     def cur(self) -> MaterialState:
         return self.objects[self.current]
 
-    def lowest_free(self) -> int:
-        name = 1
-        while name in self.objects:
-            name += 1
-        return name
-
 
 def bind(ctx, name: int) -> None:
     mt = ctx.materials
@@ -95,19 +90,8 @@ def rcBindMaterial(ctx, material) -> None:
 
 @api(on_error=lambda n, *a: [])
 def rcGenMaterials(ctx, n, materials=None) -> list[int]:
-    n = args.integer(n, "n")
-    if n < 0:
-        raise invalid_value(f"n = {n}")
     mt = ctx.materials
-    names, taken = [], set(mt.objects)
-    name = 1
-    while len(names) < n:
-        while name in taken:
-            name += 1
-        if name >= MATERIAL_COUNT:
-            raise RCError(RC_OUT_OF_MEMORY, f"only {MATERIAL_COUNT} material names")
-        names.append(name)
-        taken.add(name)
+    names = lowest_free_names(mt.objects, count(n), limit=MATERIAL_COUNT)
     for name in names:
         mt.objects[name] = mt.cur.copy()
     if materials is not None:
@@ -117,18 +101,8 @@ def rcGenMaterials(ctx, n, materials=None) -> list[int]:
 
 @api
 def rcDeleteMaterials(ctx, n, materials) -> None:
-    n = args.integer(n, "n")
-    if n < 0:
-        raise invalid_value(f"n = {n}")
-    if n == 0:
-        return
-    if materials is None:
-        raise invalid_value("materials is NULL")
-    names = [args.enum(m, "material") for m in list(materials)[:n]]
-    if len(names) < n:
-        raise invalid_value(f"materials has {len(names)} names, n = {n}")
     mt = ctx.materials
-    for name in names:
+    for name in names_arg(n, materials, "materials"):
         if name != 0 and name in mt.objects:
             del mt.objects[name]
             if mt.current == name:
@@ -143,13 +117,13 @@ def rcIsMaterial(ctx, material) -> int:
 def _face(face, accepted=(RC_FRONT_AND_BACK,)) -> None:
     face = args.enum(face, "face")
     if face not in accepted:
-        raise invalid_enum(f"face {face:#x}: rcMaterial takes RC_FRONT_AND_BACK only"
-                           if len(accepted) == 1 else f"face {face:#x}")
+        raise invalid_enum(f"face {constant_name(face)}: rcMaterial takes RC_FRONT_AND_BACK only"
+                           if len(accepted) == 1 else f"face {constant_name(face)}")
 
 
 def _set_scalar(m: MaterialState, pname: int, value: float) -> None:
     if pname in (RC_SHININESS, RC_SPECULAR_LEVEL) and value < 0:
-        raise invalid_value(f"material parameter {pname:#x} = {value}: must be >= 0")
+        raise invalid_value(f"material parameter {constant_name(pname)} = {value}: must be >= 0")
     setattr(m, SCALAR_PNAMES[pname], float(value))
 
 
@@ -157,7 +131,7 @@ def _materialf(ctx, face, pname, value: float) -> None:
     _face(face)
     pname = args.enum(pname, "pname")
     if pname not in SCALAR_PNAMES:
-        raise invalid_enum(f"scalar material parameter {pname:#x}")
+        raise invalid_enum(f"scalar material parameter {constant_name(pname)}")
     _set_scalar(ctx.materials.cur, pname, value)
 
 
@@ -184,7 +158,7 @@ def _materialv(ctx, face, pname, params, kind: str) -> None:
     elif pname in SCALAR_PNAMES:
         _set_scalar(m, pname, float(args.values(params, 1, kind)[0]))
     else:
-        raise invalid_enum(f"material parameter {pname:#x}")
+        raise invalid_enum(f"material parameter {constant_name(pname)}")
 
 
 @api
@@ -208,7 +182,7 @@ def material_values(ctx, face, pname) -> tuple[np.ndarray, bool]:
         return np.array([0.0, 0.0, 0.0, 1.0]), True
     if pname in SCALAR_PNAMES:
         return np.array([getattr(m, SCALAR_PNAMES[pname])]), False
-    raise invalid_enum(f"material parameter {pname:#x}")
+    raise invalid_enum(f"material parameter {constant_name(pname)}")
 
 
 @api(on_error=lambda face, pname, params=None: params)

@@ -16,7 +16,7 @@ from . import args
 from .constants import (RC_MATRIX_PALETTE_OES, RC_MODELVIEW, RC_PROJECTION, RC_STACK_OVERFLOW,
                         RC_STACK_UNDERFLOW, RC_TEXTURE)
 from .entry import api
-from .errors import RCError, invalid_enum, invalid_operation
+from .errors import RCError, constant_name, invalid_enum, invalid_operation
 
 MAX_STACK_DEPTH = 32
 PALETTE_SIZE = 128
@@ -142,7 +142,7 @@ def rcMatrixMode(ctx, mode) -> None:
         if not ctx.matrices.palette_enabled:
             raise invalid_operation("RC_MATRIX_PALETTE_OES needs rcEnable(RC_MATRIX_PALETTE_OES)")
     elif mode not in MODES:
-        raise invalid_enum(f"matrix mode {mode:#x}")
+        raise invalid_enum(f"matrix mode {constant_name(mode)}")
     ctx.matrices.mode = mode
 
 

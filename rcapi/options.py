@@ -21,7 +21,7 @@ from .constants import (RC_DONT_CARE, RC_FASTEST, RC_FASTEST_AND_NICEST, RC_LIGH
                         RC_USE_TEXTURE_ALPHA_SHADOW, RC_USE_TEXTURE_ONLY,
                         RC_USE_TRANSMITTANCE_SHADOW)
 from .entry import api
-from .errors import invalid_enum
+from .errors import constant_name, invalid_enum
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 
 MAX_DEPTH_BOUNCE = 14
@@ -77,7 +77,7 @@ def _set_cap(ctx, cap, on: bool) -> None:
     elif cap in INERT_CAPS:
         pass
     else:
-        raise invalid_enum(f"capability {cap:#x}")
+        raise invalid_enum(f"capability {constant_name(cap)}")
 
 
 @api
@@ -121,7 +121,7 @@ def rcIsEnabled(ctx, cap) -> int:
     cap = args.enum(cap, "cap")
     state = cap_state(ctx, cap)
     if state is None:
-        raise invalid_enum(f"capability {cap:#x}")
+        raise invalid_enum(f"capability {constant_name(cap)}")
     return int(state)
 
 
@@ -135,22 +135,22 @@ def rcHint(ctx, target, mode) -> None:
         elif mode == RC_NICEST:
             o.lod = False
         else:
-            raise invalid_enum(f"RC_MIPMAP_HINT mode {mode:#x}")
+            raise invalid_enum(f"RC_MIPMAP_HINT mode {constant_name(mode)}")
     elif target == RC_RAYBOUNCE_THRESHOLD_HINT:
         if mode == RC_DONT_CARE:
             o.threshold_weight = 0.0
         elif RC_THRESHOLD_LEVEL0 <= mode <= RC_THRESHOLD_LEVEL9:
             o.threshold_weight = (mode - RC_THRESHOLD_LEVEL0 + 1) * 0.01
         else:
-            raise invalid_enum(f"RC_RAYBOUNCE_THRESHOLD_HINT mode {mode:#x}")
+            raise invalid_enum(f"RC_RAYBOUNCE_THRESHOLD_HINT mode {constant_name(mode)}")
     elif target == RC_RENDERING_HINT:
         if mode not in RENDERING_MODES:
-            raise invalid_enum(f"RC_RENDERING_HINT mode {mode:#x}")
+            raise invalid_enum(f"RC_RENDERING_HINT mode {constant_name(mode)}")
         o.rendering = RENDERING_MODES[mode]
     elif target in INERT_HINTS:
         pass
     else:
-        raise invalid_enum(f"hint target {target:#x}")
+        raise invalid_enum(f"hint target {constant_name(target)}")
 
 
 @api

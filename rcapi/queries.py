@@ -15,7 +15,7 @@ from . import args, constants as C
 from .arrays import KINDS
 from .constants import (RC_EXTENSIONS, RC_PRECISION_SIMX, RC_RENDERER, RC_VENDOR, RC_VERSION)
 from .entry import api
-from .errors import invalid_enum
+from .errors import constant_name, invalid_enum
 from .matrices import MAX_STACK_DEPTH, PALETTE_SIZE, to_gl
 from .options import cap_state
 
@@ -115,7 +115,7 @@ def state_values(ctx, pname: int) -> tuple[np.ndarray, str]:
     if pname in table:
         v, kind = table[pname]
         return np.array(v, dtype=np.float64), kind
-    raise invalid_enum(f"state query pname {pname:#x}")
+    raise invalid_enum(f"state query pname {constant_name(pname)}")
 
 
 def _round(v: np.ndarray) -> np.ndarray:
@@ -143,7 +143,7 @@ def _keep(pname, params=None):
 def rcGetBooleanv(ctx, pname, params=None):
     pname = _pname(pname)
     if pname in NOT_BOOLEAN:
-        raise invalid_enum(f"pname {pname:#x} is not accepted by rcGetBooleanv")
+        raise invalid_enum(f"pname {constant_name(pname)} is not accepted by rcGetBooleanv")
     v, _ = state_values(ctx, pname)
     return args.out(params, (v != 0).astype(np.uint8))
 
@@ -174,7 +174,7 @@ def rcGetPointerv(ctx, pname):
     if pname == C.RC_POINT_SIZE_ARRAY_POINTER_OES:
         return None
     if pname not in POINTER_PNAMES:
-        raise invalid_enum(f"pointer pname {pname:#x}")
+        raise invalid_enum(f"pointer pname {constant_name(pname)}")
     a = ctx.arrays[POINTER_PNAMES[pname]]
     if a.buffer:
         store = ctx.buffers.objects[a.buffer].store
@@ -196,5 +196,5 @@ def rcGetString(ctx, name) -> str | None:
     if name == RC_EXTENSIONS and not board:
         return " ".join(e for e in (STRINGS[RC_EXTENSIONS], PRECISION_EXTENSION) if e)
     if name not in STRINGS:
-        raise invalid_enum(f"string name {name:#x}")
+        raise invalid_enum(f"string name {constant_name(name)}")
     return STRINGS[name]

@@ -14,16 +14,15 @@ from __future__ import annotations
 import numpy as np
 
 from rcddk.textures import mip_chain
-from . import args
-from .buffers import raw_bytes
+from . import args, typed
 from .constants import (RC_BYTE, RC_CLAMP_TO_EDGE, RC_GENERATE_MIPMAP, RC_LINEAR,
                         RC_MIRRORED_REPEAT, RC_NEAREST_MIPMAP_LINEAR, RC_REPEAT, RC_RGB, RC_RGBA,
                         RC_SHORT, RC_TEXTURE_2D, RC_TEXTURE_2D_NORMAL, RC_TEXTURE_MAG_FILTER,
                         RC_TEXTURE_MIN_FILTER, RC_TEXTURE_WRAP_S, RC_TEXTURE_WRAP_T,
                         RC_UNSIGNED_BYTE, RC_UNSIGNED_SHORT)
 from .entry import api
-from .names import lowest_free_names
-from .errors import invalid_enum, invalid_operation, invalid_value
+from .names import count, lowest_free_names, names_arg
+from .errors import constant_name, invalid_enum, invalid_operation, invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 
 TARGET_SLOTS = {RC_TEXTURE_2D: DIFFUSE_SLOT, RC_TEXTURE_2D_NORMAL: NORMAL_SLOT}
@@ -61,9 +60,6 @@ class TextureState:
         t = m.slots[DIFFUSE_SLOT].texture
         self.current = t if t is not None else self.objects[0]
 
-    def lowest_free(self, n: int) -> list[int]:
-        return lowest_free_names(self.objects, n)
-
 
 def decode_pixels(raw: np.ndarray, width: int, height: int, fmt: int, type_: int,
                   alpha: int) -> np.ndarray:
@@ -88,7 +84,7 @@ def decode_pixels(raw: np.ndarray, width: int, height: int, fmt: int, type_: int
 def _target(target) -> int:
     target = args.enum(target, "target")
     if target not in TARGET_SLOTS:
-        raise invalid_enum(f"texture target {target:#x}")
+        raise invalid_enum(f"texture target {constant_name(target)}")
     return target
 
 
@@ -108,10 +104,7 @@ def rcBindTexture(ctx, target, texture) -> None:
 
 @api(on_error=lambda n, *a: [])
 def rcGenTextures(ctx, n, textures=None) -> list[int]:
-    n = args.integer(n, "n")
-    if n < 0:
-        raise invalid_value(f"n = {n}")
-    names = ctx.textures.lowest_free(n)
+    names = lowest_free_names(ctx.textures.objects, count(n))
     for name in names:
         ctx.textures.objects[name] = TextureObject(name)
     if textures is not None:
@@ -121,18 +114,8 @@ def rcGenTextures(ctx, n, textures=None) -> list[int]:
 
 @api
 def rcDeleteTextures(ctx, n, textures) -> None:
-    n = args.integer(n, "n")
-    if n < 0:
-        raise invalid_value(f"n = {n}")
-    if n == 0:
-        return
-    if textures is None:
-        raise invalid_value("textures is NULL")
-    names = [args.enum(t, "texture") for t in list(textures)[:n]]
-    if len(names) < n:
-        raise invalid_value(f"textures has {len(names)} names, n = {n}")
     ts = ctx.textures
-    for name in names:
+    for name in names_arg(n, textures, "textures"):
         if name != 0 and name in ts.objects:
             obj = ts.objects.pop(name)
             if ts.current is obj:
@@ -157,9 +140,9 @@ def rcTexImage2D(ctx, target, level, internalformat, width, height, border, form
     width, height = args.integer(width, "width"), args.integer(height, "height")
     border, type_ = args.integer(border, "border"), args.enum(type, "type")
     if fmt not in (RC_RGB, RC_RGBA):
-        raise invalid_enum(f"texture format {fmt:#x}: RC_RGB or RC_RGBA")
+        raise invalid_enum(f"texture format {constant_name(fmt)}: RC_RGB or RC_RGBA")
     if ifmt not in (RC_RGB, RC_RGBA):
-        raise invalid_value(f"internalformat {ifmt:#x}: RC_RGB or RC_RGBA")
+        raise invalid_value(f"internalformat {constant_name(ifmt)}: RC_RGB or RC_RGBA")
     if ifmt != fmt:
         raise invalid_operation("internalformat differs from format")
     if border != 0 or level != 0 or width <= 0 or height <= 0:
@@ -170,7 +153,7 @@ def rcTexImage2D(ctx, target, level, internalformat, width, height, border, form
         raise invalid_value(f"texture size {width}x{height}: powers of two, {MIN_SIZE}..{MAX_SIZE}")
     if type_ not in (RC_BYTE, RC_UNSIGNED_BYTE) and not (
             fmt == RC_RGB and type_ in (RC_SHORT, RC_UNSIGNED_SHORT)):
-        raise invalid_enum(f"texel type {type_:#x}: RC_UNSIGNED_BYTE / RC_BYTE, or RC_SHORT / "
+        raise invalid_enum(f"texel type {constant_name(type_)}: RC_UNSIGNED_BYTE / RC_BYTE, or RC_SHORT / "
                            "RC_UNSIGNED_SHORT (RGB565) with RC_RGB")
     ts = ctx.textures
     if pixels is None:
@@ -178,7 +161,10 @@ def rcTexImage2D(ctx, target, level, internalformat, width, height, border, form
         if fmt == RC_RGB:
             image[..., 3] = ts.alpha
     else:
-        image = decode_pixels(raw_bytes(pixels, "pixels"), width, height, fmt, type_, ts.alpha)
+        per_texel = 1 if type_ in (RC_SHORT, RC_UNSIGNED_SHORT) else 3 if fmt == RC_RGB else 4
+        typed.check_pointer(pixels, type_, "pixels")
+        raw = typed.declared_bytes(pixels, type_, "pixels", width * height * per_texel)
+        image = decode_pixels(raw, width, height, fmt, type_, ts.alpha)
     obj = ts.current
     obj.levels = mip_chain(image) if ts.generate_mipmap else [image]
     obj.version += 1
@@ -199,7 +185,7 @@ def _tex_parameter(ctx, target, pname, value: int) -> None:
     pname = args.enum(pname, "pname")
     if pname in (RC_TEXTURE_WRAP_S, RC_TEXTURE_WRAP_T):
         if value not in WRAPS:
-            raise invalid_enum(f"wrap mode {value:#x}")
+            raise invalid_enum(f"wrap mode {constant_name(value)}")
         if pname == RC_TEXTURE_WRAP_S:
             slot.wrap_s = value
         else:
@@ -211,14 +197,11 @@ def _tex_parameter(ctx, target, pname, value: int) -> None:
     elif pname == RC_TEXTURE_MAG_FILTER:
         ctx.textures.mag_filter = value
     else:
-        raise invalid_enum(f"texture parameter {pname:#x}")
+        raise invalid_enum(f"texture parameter {constant_name(pname)}")
 
 
 def _float_param(v) -> int:
-    v = args.number(v, "param")
-    if not np.isfinite(v):
-        raise invalid_value(f"texture parameter value {v}")
-    return int(v)
+    return int(args.number(v, "param"))
 
 
 @api
@@ -238,7 +221,7 @@ def rcTexParameterx(ctx, target, pname, param) -> None:
 
 @api
 def rcTexParameterfv(ctx, target, pname, params) -> None:
-    _tex_parameter(ctx, target, pname, _float_param(float(args.values(params, 1, "f")[0])))
+    _tex_parameter(ctx, target, pname, int(args.values(params, 1, "f")[0]))
 
 
 @api
@@ -264,7 +247,7 @@ def tex_parameter_value(ctx, target, pname) -> int:
         return ctx.textures.min_filter
     if pname == RC_TEXTURE_MAG_FILTER:
         return ctx.textures.mag_filter
-    raise invalid_enum(f"texture parameter {pname:#x}")
+    raise invalid_enum(f"texture parameter {constant_name(pname)}")
 
 
 @api(on_error=lambda target, pname, params=None: params)
