@@ -3,7 +3,8 @@
 A buffer object's store is a ``bytearray``. Name 0 exists from the start (``rcIsBuffer(0)``
 is TRUE, as in the vendor code); binding 0 means no buffer. Client pointers are Python
 buffers (numpy arrays, bytes, bytearray, array.array, memoryview): ``raw_bytes`` views
-their bytes, which are then read as the API's type argument says, whatever the numpy dtype.
+their bytes; ``rcapi.typed`` decides whether a typed pointer is read as those bytes or as
+values converted to its type. A buffer object's data are always bytes.
 """
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from . import args
 from .constants import (RC_ARRAY_BUFFER, RC_BUFFER_SIZE, RC_BUFFER_USAGE, RC_DYNAMIC_DRAW,
                         RC_ELEMENT_ARRAY_BUFFER, RC_OUT_OF_MEMORY, RC_STATIC_DRAW)
 from .entry import api
-from .names import count, lowest_free_names, names_arg
+from .names import NAME_LIMIT, count, lowest_free_names, names_arg
 from .errors import RCError, constant_name, invalid_enum, invalid_operation, invalid_value
 
 TARGETS = (RC_ARRAY_BUFFER, RC_ELEMENT_ARRAY_BUFFER)
@@ -73,7 +74,7 @@ def _target(target) -> int:
 
 @api(on_error=lambda n, *a: [])
 def rcGenBuffers(ctx, n, buffers=None) -> list[int]:
-    names = lowest_free_names(ctx.buffers.objects, count(n))
+    names = lowest_free_names(ctx.buffers.objects, count(n), limit=NAME_LIMIT)
     for name in names:
         ctx.buffers.objects[name] = BufferObject()
     if buffers is not None:

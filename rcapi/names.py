@@ -8,6 +8,10 @@ from . import args
 from .constants import RC_OUT_OF_MEMORY
 from .errors import RCError, invalid_value
 
+NAME_LIMIT = 2 ** 32
+"""Buffer and texture names are RCuint (1 .. 2^32 - 1): asking for more than are free is
+RC_OUT_OF_MEMORY at once, never a loop over billions of names."""
+
 
 def count(n) -> int:
     """The ``n`` of an rcGen* / rcDelete* call: an integer >= 0."""

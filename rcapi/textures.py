@@ -21,7 +21,7 @@ from .constants import (RC_BYTE, RC_CLAMP_TO_EDGE, RC_GENERATE_MIPMAP, RC_LINEAR
                         RC_TEXTURE_MIN_FILTER, RC_TEXTURE_WRAP_S, RC_TEXTURE_WRAP_T,
                         RC_UNSIGNED_BYTE, RC_UNSIGNED_SHORT)
 from .entry import api
-from .names import count, lowest_free_names, names_arg
+from .names import NAME_LIMIT, count, lowest_free_names, names_arg
 from .errors import constant_name, invalid_enum, invalid_operation, invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 
@@ -104,7 +104,7 @@ def rcBindTexture(ctx, target, texture) -> None:
 
 @api(on_error=lambda n, *a: [])
 def rcGenTextures(ctx, n, textures=None) -> list[int]:
-    names = lowest_free_names(ctx.textures.objects, count(n))
+    names = lowest_free_names(ctx.textures.objects, count(n), limit=NAME_LIMIT)
     for name in names:
         ctx.textures.objects[name] = TextureObject(name)
     if textures is not None:

@@ -286,6 +286,14 @@ def test_buffer_data_beyond_the_bound_is_out_of_memory(ctx):
     assert rcGetBufferParameteriv(RC_ARRAY_BUFFER, RC_BUFFER_SIZE)[0] == 36
 
 
+def test_more_names_than_exist_are_out_of_memory_at_once(ctx):
+    before = snapshot(ctx)
+    for gen in (rcGenBuffers, rcGenTextures, rcGenMaterials):
+        assert _peak(lambda: gen(2 ** 32)) < 1 << 20
+        assert rcGetError() == RC_OUT_OF_MEMORY
+    assert snapshot(ctx) == before
+
+
 # row 11: non-finite float parameters
 
 @pytest.mark.parametrize("bad", NON_FINITE)
