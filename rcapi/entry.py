@@ -17,6 +17,8 @@ import functools
 import threading
 from typing import Any, Callable
 
+from rchal.provenance import provenance
+
 from .errors import RCError
 
 REGISTRY: dict[str, Callable[..., Any]] = {}
@@ -36,7 +38,8 @@ def api(fn: Callable[..., Any] | None = None, *, on_error: Any = None):
                 raise ContextClosed(f"{f.__name__} on {ctx!r}: the context was closed; make a "
                                     "new Context")
             try:
-                return f(ctx, *args, **kwargs)
+                with provenance(f.__name__):  # the rc* call, for command-stream captures
+                    return f(ctx, *args, **kwargs)
             except RCError as e:
                 ctx.errors.record(e.code, e.why)
                 return on_error(*args, **kwargs) if callable(on_error) else on_error

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rchal.hal import Hal
+from rchal.provenance import labelled
 from rchal.spec.records import (F32_STATE_BYTES, FRAMEBUFFER_PACKING, GROUP_BOX, MATERIAL_COUNT,
                                 PRIMITIVE_INFO_F32, TRIANGLE_F32)
 from rchal.spec.registers import AST, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION, REPORT, SIMX, \
@@ -122,6 +123,7 @@ class Driver:
         """True when the device reads the f32 extension records (model, variant f32 or f64)."""
         return self.is_model and self.precision in F32_VARIANTS
 
+    @labelled
     def set_precision(self, name: str) -> None:
         """Select the device's precision variant: f24 (default), f24x, f32 or f64.
 
@@ -169,6 +171,7 @@ class Driver:
             self.heap.release(self._fb[0])
         self._fb = (self.heap.alloc(nbytes, 0x2000), nbytes)
 
+    @labelled
     def set_material(self, name: int, material: Material) -> None:
         if not 0 <= name < MATERIAL_COUNT:
             raise ValueError(f"material name {name}: expected 0..{MATERIAL_COUNT - 1}")
@@ -181,6 +184,7 @@ class Driver:
         self.hal.write_block(AST, _ast_words(1, 0, np.zeros(3), np.zeros(3)))
 
     # static scene
+    @labelled
     def set_static(self, tris: TriangleSet | None) -> None:
         """Build and upload the static tree once; None removes the static scene."""
         t0 = time.perf_counter()
@@ -207,6 +211,7 @@ class Driver:
                         tris)
 
     # memory
+    @labelled
     def _place(self, encs: list[_Encoded], n_groups: int) -> None:
         """Make every region large enough for the records of ``encs`` (and group boxes)."""
         def end(size, key):
@@ -226,11 +231,13 @@ class Driver:
             r["primitive_info_f32"].ensure(PRIMITIVE_INFO_F32.size * (prims + n_groups + 1))
             r["state_f32"].ensure(F32_STATE_BYTES)
 
+    @labelled
     def _write_f32_encoded(self, e: _Encoded) -> None:
         prims, infos = e.f32_records()
         self.f32_regions["primitive_f32"].write(TRIANGLE_F32.size * e.prim_start, prims)
         self.f32_regions["primitive_info_f32"].write(PRIMITIVE_INFO_F32.size * e.prim_start, infos)
 
+    @labelled
     def _write_f32_frame(self, first: _Encoded | None, g0: int | None, s: _Encoded | None,
                          dyn: _Encoded | None) -> None:
         """The f32 state block, the group boxes' f32 slots and the SIMX pointers to them."""
@@ -252,6 +259,7 @@ class Driver:
             [1, r["primitive_f32"].addr, r["primitive_info_f32"].addr, r["state_f32"].addr],
             dtype=np.uint32))
 
+    @labelled
     def _write_encoded(self, e: _Encoded) -> None:
         r = self.regions
         r["node"].write(8 * e.node_start, e.tree.nodes)
@@ -269,6 +277,7 @@ class Driver:
         self.static_uploads += 1
 
     # the frame
+    @labelled
     def render(self, dynamic: TriangleSet | None = None, timeout: float = FRAME_TIMEOUT) -> np.ndarray:
         """Render one frame; returns (height, width, 3) uint8, row 0 at the top."""
         times = FrameTimes()
@@ -307,6 +316,7 @@ class Driver:
         self.times = times
         return img
 
+    @labelled
     def _write_registers(self, s, dyn, groups) -> None:
         lights = self.lights or [DEFAULT_LIGHT]
         self.hal.write_block(OPTION, option_words(self.camera, self.options, len(lights)))
@@ -344,6 +354,7 @@ class Driver:
             raise DeviceError(f"device reported error {code} ({SIMX_ERRORS.get(code, '?')}) "
                               f"at {addr:#x}")
 
+    @labelled
     def read_framebuffer(self) -> np.ndarray:
         """framebuffer_0 decoded to (height, width, 3) uint8, cropped to the resolution."""
         sw, sh = self.surface

@@ -7,9 +7,10 @@ from .transport import LinkTimeout, Transport, TransportError
 from .url import open_transport
 
 
-def open_hal(url: str | None = None) -> Hal:
-    """A HAL on the device the URL (or ``RC_DEVICE``, or ``inproc://``) names."""
-    return Hal(open_transport(url))
+def open_hal(url: str | None = None, capture: str | None = None) -> Hal:
+    """A HAL on the device the URL (or ``RC_DEVICE``, or ``inproc://``) names; ``capture``
+    (or ``RC_CAPTURE``) records its command stream into that file."""
+    return Hal(open_transport(url), capture=capture)
 
 
 __all__ = ["DeviceTimeout", "Hal", "LinkTimeout", "Transport", "TransportError", "UrlError",

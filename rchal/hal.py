@@ -6,12 +6,14 @@ value with a timeout that names the register it was waiting on.
 """
 from __future__ import annotations
 
+import os
 import time
 from typing import Callable, Mapping
 
 import numpy as np
 
 from .spec.registers import U, Block
+from .capture import wrap as capture_wrap
 from .transport import ProgressCallback, Transport, TransportError
 
 MemWriteObserver = Callable[[int, int], None]
@@ -23,10 +25,14 @@ class DeviceTimeout(TransportError):
 
 
 class Hal:
-    """Register and memory access to one device through ``transport``."""
+    """Register and memory access to one device through ``transport``.
 
-    def __init__(self, transport: Transport) -> None:
-        self.transport = transport
+    ``capture`` (or the ``RC_CAPTURE`` environment variable) names a command-stream file:
+    every transaction is then recorded into it (``rchal.capture``, docs/streams.md).
+    """
+
+    def __init__(self, transport: Transport, capture: str | os.PathLike | None = None) -> None:
+        self.transport = capture_wrap(transport, capture)
         self.mem_write_observers: list[MemWriteObserver] = []
 
     # raw words

@@ -1,0 +1,107 @@
+"""The command-stream file: a preamble, then checksummed zstandard chunks of records.
+
+    preamble   8s magic "RCSTREAM", u16 format version, u16 0, u32 0
+    chunk      4s "RCCK", u32 sequence number (0, 1, ...), u32 compressed length,
+               u32 raw length, u32 CRC-32 of the compressed bytes; the zstandard frame
+    chunk 0    the header: UTF-8 JSON (url, device INFO words, memory size, register map
+               revision, precision, creation time, the memory-read hash limit)
+    chunk 1..  records, each a ``RECORD`` head and its payload; no record straddles chunks
+
+A record head is (kind u8, flags u8, label id u16, time ns u64, addr u32, n u32); what
+``addr``, ``n`` and the payload mean depends on the kind (``KINDS``). Label ids refer to
+LABEL records earlier in the stream (0: no label). The recorder ends a chunk at every frame
+end, so a crash loses at most the frame in progress. All integers are little-endian.
+"""
+from __future__ import annotations
+
+import hashlib
+import struct
+
+try:
+    import zstandard
+except ImportError as e:  # pragma: no cover - exercised only without the extra
+    raise ImportError("command streams need the zstandard package: pip install 'rcsdk[streams]'") from e
+
+from ..spec.records import RECORDS
+from ..spec.registers import BLOCKS
+
+MAGIC = b"RCSTREAM"
+FORMAT_VERSION = 1
+PREAMBLE = struct.Struct("<8sHHI")
+CHUNK_MAGIC = b"RCCK"
+CHUNK = struct.Struct("<4sIIII")
+RECORD = struct.Struct("<BBHQII")
+WAIT_BODY = struct.Struct("<IIddB")
+"""WAIT payload: awaited value, the word last read, timeout s, seconds waited, reached."""
+
+REG_WRITE, REG_READ, MEM_WRITE, MEM_READ, WAIT, FRAME_START, FRAME_END, LABEL = range(1, 9)
+KINDS = {
+    REG_WRITE: "reg_write",      # addr: register byte address; n: words; payload: the words
+    REG_READ: "reg_read",        # the same, payload: the words the device returned
+    MEM_WRITE: "mem_write",      # addr: device byte address; n: bytes; payload: the bytes
+    MEM_READ: "mem_read",        # the same, payload: the bytes returned, or (FLAG_HASHED) their BLAKE2b-256
+    WAIT: "wait",                # addr: register; n: mask; payload: WAIT_BODY
+    FRAME_START: "frame_start",  # addr: frame number; after the CONTROL write with start set
+    FRAME_END: "frame_end",      # addr: frame number; after the read or wait that saw CONTROL.end
+    LABEL: "label",              # addr: label id; n: bytes; payload: the label, UTF-8
+}
+KIND_BY_NAME = {v: k for k, v in KINDS.items()}
+FLAG_HASHED = 1
+HASH_LIMIT = 64 << 20
+"""Memory reads longer than this many bytes are kept as their BLAKE2b-256 digest."""
+DIGEST_BYTES = 32
+CHUNK_LIMIT = 8 << 20
+"""Raw bytes after which the recorder ends a chunk even within a frame."""
+LEVEL = 3
+"""zstandard compression level of every chunk."""
+
+
+class StreamError(ValueError):
+    """A stream file that cannot be read: the message names what and where."""
+
+
+def digest(data: bytes | memoryview) -> bytes:
+    return hashlib.blake2b(data, digest_size=DIGEST_BYTES).digest()
+
+
+def map_revision() -> str:
+    """The register map and record layouts of ``rchal.spec`` as a short digest.
+
+    Every layout property (block bases, sizes, field positions, kinds, access, resets; record
+    sizes and field bits) goes in, docs do not: a stream records the revision it was made
+    with, and a reader refuses a stream of another revision.
+    """
+    h = hashlib.sha256()
+    for b in BLOCKS:
+        h.update(repr((b.name, b.base, b.dwords, b.count, b.stride)).encode())
+        for f in b.fields:
+            h.update(repr((f.name, f.offset, f.lsb, f.width, f.kind, f.access, f.reset)).encode())
+    for r in RECORDS:
+        h.update(repr((r.name, r.size, sorted(r.constant.items()))).encode())
+        for f in r.fields:
+            h.update(repr((f.name, f.bit, f.width, f.kind)).encode())
+    return h.hexdigest()[:12]
+
+
+def preamble(version: int = FORMAT_VERSION) -> bytes:
+    return PREAMBLE.pack(MAGIC, version, 0, 0)
+
+
+def compressor() -> "zstandard.ZstdCompressor":
+    return zstandard.ZstdCompressor(level=LEVEL)
+
+
+def decompressor() -> "zstandard.ZstdDecompressor":
+    return zstandard.ZstdDecompressor()
+
+
+def chunk_bytes(seq: int, raw: bytes | bytearray, cctx: "zstandard.ZstdCompressor") -> bytes:
+    """One chunk: its head and ``raw`` compressed."""
+    import zlib
+    comp = cctx.compress(bytes(raw))
+    return CHUNK.pack(CHUNK_MAGIC, seq, len(comp), len(raw), zlib.crc32(comp)) + comp
+
+
+def record_bytes(kind: int, flags: int, label: int, t_ns: int, addr: int, n: int,
+                 payload: bytes | memoryview = b"") -> bytes:
+    return RECORD.pack(kind, flags, label, t_ns, addr, n) + bytes(payload)

@@ -1,0 +1,197 @@
+"""The recorder: a Transport that forwards every call to another and writes it to a stream.
+
+Every register write and read, memory write and read, and device-side wait goes into the
+stream with a monotonic timestamp and the provenance label in force (``rchal.provenance``).
+The recorder notices the frame handshake itself: a register write that sets CONTROL.start
+adds a FRAME_START marker; the first read or wait after it that sees CONTROL.end adds
+FRAME_END and ends the chunk. The chunk is also ended at the first memory read after the
+end (the framebuffer read-back) and at the first write of the next frame, so a killed
+process leaves every completed frame readable, read-back included.
+"""
+from __future__ import annotations
+
+import atexit
+import json
+import os
+import threading
+import time
+import weakref
+from pathlib import Path
+
+import numpy as np
+
+from .. import provenance
+from ..spec.registers import CONTROL, INFO
+from ..transport import ProgressCallback, Transport
+from . import format as fmt
+
+_START = CONTROL.field("start")
+_END = CONTROL.field("end")
+_CONTROL_WORD = CONTROL.addr("start")
+assert CONTROL.addr("end") == _CONTROL_WORD
+
+
+class CaptureTransport(Transport):
+    """Records every transaction of ``inner`` into the stream file ``path``."""
+
+    def __init__(self, inner: Transport, path: str | os.PathLike) -> None:
+        self.inner = inner
+        self.url = inner.url
+        self.path = Path(path)
+        self._lock = threading.Lock()
+        self._cctx = fmt.compressor()
+        self._buf = bytearray()
+        self._seq = 0
+        self._labels: dict[tuple[str, ...], int] = {(): 0}
+        self._frames = 0
+        self._in_frame = False
+        self._ended = False
+        self._t0 = time.monotonic_ns()
+        info = [int(w) for w in inner.read_regs(INFO.offset(), INFO.dwords)]
+        header = {
+            "format": fmt.FORMAT_VERSION, "revision": fmt.map_revision(), "url": inner.url,
+            "info": info, "mem_size": int(inner.mem_size()),
+            "precision": getattr(inner, "precision", None),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+            "hash_limit": fmt.HASH_LIMIT, "level": fmt.LEVEL,
+        }
+        self._file = open(self.path, "wb")
+        self._file.write(fmt.preamble())
+        self._buf += json.dumps(header, sort_keys=True).encode()
+        self._flush()
+        if hasattr(inner, "wait_reg"):
+            self.wait_reg = self._wait_reg
+        atexit.register(_close_at_exit, weakref.ref(self))
+
+    def __getattr__(self, name: str):
+        # ``precision``, ``device`` and the like of the wrapped transport
+        if name == "inner":
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    @property
+    def frames(self) -> int:
+        """Frames started so far."""
+        return self._frames
+
+    # the stream
+    def _label(self) -> int:
+        label = provenance.current()
+        lid = self._labels.get(label)
+        if lid is None:
+            lid = len(self._labels)
+            if lid > 0xFFFF:
+                raise OverflowError(f"more than 65535 provenance labels in {self.path}")
+            self._labels[label] = lid
+            text = provenance.label_text(label).encode()
+            self._buf += fmt.record_bytes(fmt.LABEL, 0, 0, self._now(), lid, len(text), text)
+        return lid
+
+    def _now(self) -> int:
+        return time.monotonic_ns() - self._t0
+
+    def _add(self, kind: int, addr: int, n: int, payload, flags: int = 0) -> None:
+        lid = self._label()
+        self._buf += fmt.RECORD.pack(kind, flags, lid, self._now(), addr, n)
+        self._buf += payload
+        if len(self._buf) >= fmt.CHUNK_LIMIT:
+            self._flush()
+
+    def _marker(self, kind: int) -> None:
+        self._buf += fmt.RECORD.pack(kind, 0, 0, self._now(), self._frames - 1, 0)
+
+    def _flush(self) -> None:
+        if not self._buf or self._file is None:
+            return
+        self._file.write(fmt.chunk_bytes(self._seq, self._buf, self._cctx))
+        self._file.flush()
+        self._seq += 1
+        self._buf = bytearray()
+
+    def _before_write(self) -> None:
+        if self._ended:
+            self._flush()
+            self._ended = False
+
+    def _saw_control(self, addr: int, words: np.ndarray) -> None:
+        """Mark the frame end when a read covering the CONTROL word shows ``end``."""
+        i = (_CONTROL_WORD - addr) // 4
+        if self._in_frame and 0 <= i < len(words) and int(words[i]) & _END.mask:
+            self._in_frame = False
+            self._ended = True
+            self._marker(fmt.FRAME_END)
+            self._flush()
+
+    # Transport
+    def write_regs(self, addr: int, words: np.ndarray) -> None:
+        words = np.ascontiguousarray(words, dtype=np.uint32)
+        self.inner.write_regs(addr, words)
+        with self._lock:
+            self._before_write()
+            self._add(fmt.REG_WRITE, addr, words.size, words.data)
+            i = (_CONTROL_WORD - addr) // 4
+            if 0 <= i < words.size and int(words[i]) & _START.mask:
+                self._frames += 1
+                self._in_frame = True
+                self._marker(fmt.FRAME_START)
+
+    def read_regs(self, addr: int, count: int) -> np.ndarray:
+        words = self.inner.read_regs(addr, count)
+        with self._lock:
+            self._add(fmt.REG_READ, addr, count, np.ascontiguousarray(words, dtype=np.uint32).data)
+            self._saw_control(addr, words)
+        return words
+
+    def write_mem(self, addr: int, data: np.ndarray, progress: ProgressCallback | None = None) -> None:
+        self.inner.write_mem(addr, data, progress)
+        buf = np.ascontiguousarray(data).view(np.uint8).reshape(-1)
+        with self._lock:
+            self._before_write()
+            self._add(fmt.MEM_WRITE, addr, buf.size, buf.data)
+
+    def read_mem(self, addr: int, nbytes: int, progress: ProgressCallback | None = None) -> np.ndarray:
+        out = self.inner.read_mem(addr, nbytes, progress)
+        view = np.ascontiguousarray(out).view(np.uint8).reshape(-1).data
+        with self._lock:
+            if nbytes > fmt.HASH_LIMIT:
+                self._add(fmt.MEM_READ, addr, nbytes, fmt.digest(view), fmt.FLAG_HASHED)
+            else:
+                self._add(fmt.MEM_READ, addr, nbytes, view)
+            if self._ended:
+                self._flush()
+        return out
+
+    def _wait_reg(self, addr: int, mask: int, value: int, timeout: float):
+        result = self.inner.wait_reg(addr, mask, value, timeout)
+        with self._lock:
+            self._add(fmt.WAIT, addr, mask, fmt.WAIT_BODY.pack(
+                value, int(result.word), float(timeout), float(result.waited), int(bool(result.reached))))
+            if result.reached and addr == _CONTROL_WORD:
+                self._saw_control(addr, np.array([result.word], dtype=np.uint32))
+        return result
+
+    def mem_size(self) -> int:
+        return self.inner.mem_size()
+
+    def close(self) -> None:
+        """Write what is buffered, close the file, then the wrapped transport."""
+        with self._lock:
+            if self._file is not None:
+                self._flush()
+                self._file.close()
+                self._file = None
+        self.inner.close()
+
+    def finish(self) -> None:
+        """Write what is buffered and close the file, leaving the wrapped transport open."""
+        with self._lock:
+            if self._file is not None:
+                self._flush()
+                self._file.close()
+                self._file = None
+
+
+def _close_at_exit(ref: "weakref.ref[CaptureTransport]") -> None:
+    rec = ref()
+    if rec is not None:
+        rec.finish()

@@ -1,0 +1,52 @@
+"""Provenance labels: which ``rc*`` call and which driver function caused a transaction.
+
+The label is context-local (``contextvars``), so threads and asyncio tasks keep their own.
+The upper layers set it by calling down into rchal (``with provenance("rcFinish")`` in the
+API's entry wrapper, ``@labelled`` on driver functions), and the capture recorder reads it
+for every transaction; rchal never imports upward. A label is a tuple of names, outermost
+first: ``("rcFinish", "render")``; ``label_text`` joins it with ``/``.
+"""
+from __future__ import annotations
+
+import functools
+from contextlib import contextmanager
+from contextvars import ContextVar
+from typing import Callable, Iterator, TypeVar
+
+_LABEL: ContextVar[tuple[str, ...]] = ContextVar("rchal_provenance", default=())
+SEPARATOR = "/"
+
+F = TypeVar("F", bound=Callable)
+
+
+def current() -> tuple[str, ...]:
+    """The label in force in this context (empty outside any labelled call)."""
+    return _LABEL.get()
+
+
+def label_text(label: tuple[str, ...]) -> str:
+    return SEPARATOR.join(label)
+
+
+@contextmanager
+def provenance(name: str) -> Iterator[None]:
+    """Append ``name`` to the label for the duration of the block."""
+    token = _LABEL.set(_LABEL.get() + (name,))
+    try:
+        yield
+    finally:
+        _LABEL.reset(token)
+
+
+def labelled(fn: F) -> F:
+    """Decorator: calls of ``fn`` run with its name appended to the label."""
+    name = fn.__name__
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        token = _LABEL.set(_LABEL.get() + (name,))
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            _LABEL.reset(token)
+    return wrapper  # type: ignore[return-value]

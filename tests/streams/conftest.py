@@ -1,0 +1,21 @@
+"""Streams captured once per test session from the small scene of scene.py."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("zstandard", reason="command streams need the 'streams' extra (zstandard)")
+sys.path.insert(0, str(Path(__file__).parent))
+import scene  # noqa: E402
+
+FRAMES = 3
+
+
+@pytest.fixture(scope="session")
+def captured(tmp_path_factory):
+    """(path of a 3-frame stream, the images the driver got back)."""
+    path = tmp_path_factory.mktemp("streams") / "scene.rcs"
+    images = scene.capture(str(path), FRAMES)
+    return path, images
