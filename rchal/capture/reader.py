@@ -41,6 +41,7 @@ class Tx:
     frame: int = 0
     seq: int = 0
     label_id: int = 0
+    chunk: int = 0
 
     @property
     def name(self) -> str:
@@ -198,7 +199,7 @@ class StreamReader:
                 if label is None:
                     raise StreamError(f"{self.path}: chunk {chunk.seq}: label {lid} used before "
                                       f"it is defined")
-                yield Tx(kind, flags, label, t_ns, addr, n, data, frame, seq, lid)
+                yield Tx(kind, flags, label, t_ns, addr, n, data, frame, seq, lid, chunk.seq)
                 seq += 1
 
 

@@ -1,0 +1,133 @@
+"""The ``rcstream`` console script: one subcommand per tool, ``--json`` on each.
+
+Exit codes: 0 ok (streams the same, no findings), 1 differences or findings, 2 usage error
+or unreadable input. ``rcstream SUBCOMMAND --help`` describes each.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Callable
+
+from rchal.capture.reader import StreamError, StreamReader
+
+OK, FOUND, BAD = 0, 1, 2
+
+
+def _reader(path: str) -> StreamReader:
+    return StreamReader(path)
+
+
+def cmd_info(a) -> int:
+    from .info import summary, text
+    s = summary(_reader(a.file))
+    print(json.dumps(s, indent=1) if a.json else text(s))
+    return OK
+
+
+def cmd_decode(a) -> int:
+    from .decode import frames
+    from .select import parse
+    sel = parse(a.frames)
+    what = set(a.what.split(","))
+    unknown = what - {"regs", "mem", "records"}
+    if unknown:
+        raise ValueError(f"--what {a.what!r}: expected a comma-separated subset of regs, mem, records")
+    reader = _reader(a.file)
+    for frame in frames(reader, sel):
+        if a.json:
+            for item in frame.items:
+                print(json.dumps(_item_json(item, sel, "records" in what)))
+            continue
+        print(f"frame {frame.number}" + ("" if frame.complete else " (no end seen)"))
+        for item in frame.items:
+            if not _wanted(item, sel, what):
+                continue
+            print("  " + "\n  ".join(item.lines("records" in what, sel.shows)))
+    if reader.stopped:
+        print(f"rcstream: {reader.stopped}", file=sys.stderr)
+    return OK
+
+
+def _wanted(item, sel, what) -> bool:
+    from .decode import MemItem, RegItem
+    if isinstance(item, RegItem):
+        return "regs" in what and (not sel.names or any(sel.shows(f.block.name) for f in item.fields))
+    if isinstance(item, MemItem):
+        return bool({"mem", "records"} & what) and (not sel.names or any(sel.shows(p.name) for p in item.pieces))
+    return not sel.names
+
+
+def _item_json(item, sel, records: bool) -> dict:
+    from .decode import MemItem, RegItem, piece_lines
+    t = item.tx
+    d = {"frame": t.frame, "seq": t.seq, "kind": t.name, "addr": t.addr, "n": t.n, "prov": t.label,
+         "t_ns": t.t_ns}
+    if isinstance(item, RegItem):
+        d["fields"] = {f.key: {"raw": f.raw, "value": f.value} for f in item.fields if sel.shows(f.block.name)}
+    elif isinstance(item, MemItem):
+        d["pieces"] = [{"region": p.name, "addr": p.addr, "bytes": int(p.data.size),
+                        **({"records": piece_lines(p, item.rgba_mode)} if records and sel.shows(p.name) else {})}
+                       for p in item.pieces]
+    return d
+
+
+def cmd_export(a) -> int:
+    from .jsonl import export
+    n = export(_reader(a.file), a.output)
+    if a.json:
+        print(json.dumps({"records": n, "output": a.output}))
+    return OK
+
+
+def cmd_import(a) -> int:
+    from .jsonl import import_
+    n = import_(a.file, a.output)
+    StreamReader(a.output)
+    if a.json:
+        print(json.dumps({"records": n, "output": a.output}))
+    return OK
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rcstream", description="Command streams of the RayCore 1000 "
+                                "SDK: inspect, decode, replay and compare what the driver sends.")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def add(name: str, fn: Callable, help: str) -> argparse.ArgumentParser:
+        s = sub.add_parser(name, help=help, description=help)
+        s.add_argument("--json", action="store_true", help="machine-readable output")
+        s.set_defaults(fn=fn)
+        return s
+
+    sel_help = "frames: 3, 2-5, last, 2-5/CONTROL (a block or memory region after the slash)"
+    s = add("info", cmd_info, "version, device INFO, URL, frames, transactions, bytes, duration")
+    s.add_argument("file")
+    s = add("decode", cmd_decode, "every transaction by register field and memory record")
+    s.add_argument("file")
+    s.add_argument("--frames", help=sel_help)
+    s.add_argument("--what", default="regs,mem", help="regs, mem, records (comma-separated; "
+                   "records lists every memory record's fields)")
+    s = add("export", cmd_export, "the lossless JSON Lines form")
+    s.add_argument("file")
+    s.add_argument("-o", "--output", required=True)
+    s = add("import", cmd_import, "a stream from its JSON Lines form (the same bytes as the original)")
+    s.add_argument("file")
+    s.add_argument("-o", "--output", required=True)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = parser().parse_args(argv)
+    try:
+        return a.fn(a)
+    except (StreamError, ValueError, OSError) as e:
+        print(f"rcstream {a.command}: {e}", file=sys.stderr)
+        return BAD
+    except BrokenPipeError:
+        return OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,109 @@
+"""The lossless JSON Lines form of a stream: one line per record, chunk boundaries kept.
+
+Line 1 holds the format version and the header chunk's JSON text verbatim; a line
+``{"chunk": N}`` opens chunk N; every other line is one record with its kind, flags, label
+id, time, addr and n, and its payload by kind: register ``words`` (integers), memory
+``data`` (base64) or ``digest`` (hex, a hashed read), a wait's outcome, a label's ``text``.
+``prov`` is the label text, for people (import ignores it). Import re-encodes every record
+and compresses every chunk as the recorder does, so the bytes come out the same.
+"""
+from __future__ import annotations
+
+import base64
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from rchal.capture import format as fmt
+from rchal.capture.reader import StreamError, StreamReader
+
+JSONL_ID = "rcstream-jsonl"
+
+
+def export(reader: StreamReader, out: str | os.PathLike) -> int:
+    """Write ``reader``'s stream as JSON Lines; returns the number of records."""
+    n = 0
+    with open(out, "w") as f:
+        f.write(json.dumps({"type": JSONL_ID, "format": reader.header.version,
+                            "header": reader.header.raw.decode()}) + "\n")
+        chunk = 0
+        for tx in reader.records(labels=True):
+            if tx.chunk != chunk:
+                chunk = tx.chunk
+                f.write(json.dumps({"chunk": chunk}) + "\n")
+            f.write(json.dumps(_record(tx)) + "\n")
+            n += 1
+    if reader.stopped:
+        raise StreamError(f"{reader.path}: exported up to the last complete chunk; {reader.stopped}")
+    return n
+
+
+def _record(tx) -> dict:
+    d = {"kind": tx.name, "flags": tx.flags, "label": tx.label_id, "prov": tx.label,
+         "t": tx.t_ns, "addr": tx.addr, "n": tx.n}
+    if tx.kind in (fmt.REG_WRITE, fmt.REG_READ):
+        d["words"] = tx.words().tolist()
+    elif tx.kind in (fmt.MEM_WRITE, fmt.MEM_READ):
+        if tx.hashed:
+            d["digest"] = tx.data.hex()
+        else:
+            d["data"] = base64.b64encode(tx.data).decode()
+    elif tx.kind == fmt.WAIT:
+        d.update(zip(("value", "word", "timeout", "waited", "reached"), tx.wait()))
+    elif tx.kind == fmt.LABEL:
+        d["text"] = tx.data.decode()
+    return d
+
+
+def _payload(d: dict, where: str) -> bytes:
+    kind = fmt.KIND_BY_NAME[d["kind"]]
+    if kind in (fmt.REG_WRITE, fmt.REG_READ):
+        return np.array(d["words"], dtype=np.uint32).tobytes()
+    if kind in (fmt.MEM_WRITE, fmt.MEM_READ):
+        return bytes.fromhex(d["digest"]) if "digest" in d else base64.b64decode(d["data"])
+    if kind == fmt.WAIT:
+        return fmt.WAIT_BODY.pack(d["value"], d["word"], d["timeout"], d["waited"], int(d["reached"]))
+    if kind == fmt.LABEL:
+        return d["text"].encode()
+    return b""
+
+
+def import_(src: str | os.PathLike, out: str | os.PathLike) -> int:
+    """Write the stream a JSON Lines export describes; returns the number of records."""
+    src = Path(src)
+    cctx = fmt.compressor()
+    n = 0
+    with open(src) as f, open(out, "wb") as o:
+        try:
+            head = json.loads(f.readline())
+        except ValueError:
+            raise StreamError(f"{src}: line 1 is not JSON") from None
+        if not isinstance(head, dict) or head.get("type") != JSONL_ID:
+            raise StreamError(f"{src}: not an rcstream JSON Lines export (line 1 has no "
+                              f"\"type\": \"{JSONL_ID}\")")
+        o.write(fmt.preamble(head["format"]))
+        o.write(fmt.chunk_bytes(0, head["header"].encode(), cctx))
+        seq, buf = 1, bytearray()
+        for lineno, line in enumerate(f, 2):
+            where = f"{src}:{lineno}"
+            try:
+                d = json.loads(line)
+                if "chunk" in d:
+                    if buf:
+                        o.write(fmt.chunk_bytes(seq, buf, cctx))
+                        seq, buf = seq + 1, bytearray()
+                    if d["chunk"] != seq:
+                        raise StreamError(f"{where}: chunk {d['chunk']}, expected {seq}")
+                    continue
+                buf += fmt.record_bytes(fmt.KIND_BY_NAME[d["kind"]], d["flags"], d["label"], d["t"],
+                                        d["addr"], d["n"], _payload(d, where))
+            except (KeyError, ValueError, TypeError) as e:
+                if isinstance(e, StreamError):
+                    raise
+                raise StreamError(f"{where}: not a stream record ({type(e).__name__}: {e})") from None
+            n += 1
+        if buf:
+            o.write(fmt.chunk_bytes(seq, buf, cctx))
+    return n
