@@ -11,6 +11,7 @@ import sys
 from typing import Callable
 
 from rchal.capture.reader import StreamError, StreamReader
+from rchal.spec.registers import VARIANTS
 
 OK, FOUND, BAD = 0, 1, 2
 
@@ -90,6 +91,41 @@ def cmd_import(a) -> int:
     return OK
 
 
+def cmd_replay(a) -> int:
+    from pathlib import Path
+    from .replay import replay
+    from .select import parse
+    out = Path(a.out) if a.out else None
+    if out:
+        out.mkdir(parents=True, exist_ok=True)
+    found = False
+    for res in replay(_reader(a.file), a.device, a.precision, parse(a.frames), timeout=a.timeout):
+        png = None
+        if out is not None and res.framebuffer is not None:
+            png = str(out / f"frame_{res.number:04d}.png")
+            save_png(res.framebuffer, png)
+        found = found or bool(res.mismatches)
+        if a.json:
+            print(json.dumps({"frame": res.number, "reads": res.reads, "complete": res.complete,
+                              "mismatches": [m.__dict__ for m in res.mismatches], "png": png,
+                              "counters": res.counters, "recorded_counters": res.recorded_counters,
+                              "seconds": res.seconds, "recorded_seconds": res.recorded_seconds}))
+            continue
+        print(f"frame {res.number}: {len(res.mismatches)} mismatches in {res.reads} reads; "
+              f"{res.seconds:.3f} s (recorded {res.recorded_seconds:.3f} s)" + (f"; {png}" if png else ""))
+        for m in res.mismatches:
+            print("  " + m.text())
+        for k, v in res.counters.items():
+            rec = res.recorded_counters.get(k)
+            print(f"    {k:<22} {v:>12}   recorded {'-' if rec is None else rec}")
+    return FOUND if found else OK
+
+
+def save_png(rgb, path: str) -> None:
+    from PIL import Image
+    Image.fromarray(rgb).save(path)
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rcstream", description="Command streams of the RayCore 1000 "
                                 "SDK: inspect, decode, replay and compare what the driver sends.")
@@ -115,6 +151,14 @@ def parser() -> argparse.ArgumentParser:
     s = add("import", cmd_import, "a stream from its JSON Lines form (the same bytes as the original)")
     s.add_argument("file")
     s.add_argument("-o", "--output", required=True)
+    s = add("replay", cmd_replay, "send the stream to a device, compare every recorded read, "
+            "write each frame's framebuffer as PNG and its counters beside the recorded ones")
+    s.add_argument("file")
+    s.add_argument("--device", default="inproc://", help="device URL (default inproc://)")
+    s.add_argument("--precision", choices=VARIANTS, help="device-model precision variant")
+    s.add_argument("--frames", help=sel_help)
+    s.add_argument("--out", help="folder for frame_NNNN.png")
+    s.add_argument("--timeout", type=float, default=30.0, help="seconds to wait for a frame's end")
     return p
 
 

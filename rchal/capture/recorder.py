@@ -4,7 +4,9 @@ Every register write and read, memory write and read, and device-side wait goes 
 stream with a monotonic timestamp and the provenance label in force (``rchal.provenance``).
 The recorder notices the frame handshake itself: a register write that sets CONTROL.start
 adds a FRAME_START marker; the first read or wait after it that sees CONTROL.end adds
-FRAME_END and ends the chunk. The chunk is also ended at the first memory read after the
+FRAME_END, reads the REPORT counters into the stream (labelled ``rchal.capture``: the one
+transaction the recorder adds, so that a replay can show the counters beside the recorded
+ones) and ends the chunk. The chunk is also ended at the first memory read after the
 end (the framebuffer read-back) and at the first write of the next frame, so a killed
 process leaves every completed frame readable, read-back included.
 """
@@ -21,10 +23,12 @@ from pathlib import Path
 import numpy as np
 
 from .. import provenance
-from ..spec.registers import CONTROL, INFO
+from ..spec.registers import CONTROL, INFO, REPORT
 from ..transport import ProgressCallback, Transport
 from . import format as fmt
 
+COUNTERS_LABEL = "rchal.capture"
+"""The label of the REPORT read the recorder itself makes after every frame end."""
 _START = CONTROL.field("start")
 _END = CONTROL.field("end")
 _CONTROL_WORD = CONTROL.addr("start")
@@ -120,6 +124,10 @@ class CaptureTransport(Transport):
             self._in_frame = False
             self._ended = True
             self._marker(fmt.FRAME_END)
+            with provenance.provenance(COUNTERS_LABEL):
+                counters = self.inner.read_regs(REPORT.offset(), REPORT.dwords)
+                self._add(fmt.REG_READ, REPORT.offset(), REPORT.dwords,
+                          np.ascontiguousarray(counters, dtype=np.uint32).data)
             self._flush()
 
     # Transport
