@@ -121,6 +121,36 @@ def cmd_replay(a) -> int:
     return FOUND if found else OK
 
 
+def cmd_diff(a) -> int:
+    from .diff import diff
+    from .select import parse
+    differ = False
+    for fd in diff(_reader(a.a), _reader(a.b), parse(a.frames)):
+        differ = differ or not fd.same
+        if a.json:
+            print(json.dumps({"frame": fd.number, "same": fd.same, "only": fd.only,
+                              "summary": fd.summary(),
+                              "differences": [{"key": d.key, "group": d.group, "text": d.text(),
+                                               "fields": d.fields()} for d in fd.differences]}))
+            continue
+        if fd.only:
+            print(f"frame {fd.number}: only in {fd.only}")
+        elif fd.same:
+            print(f"frame {fd.number}: same")
+        else:
+            summary = ", ".join(f"{g} {n}" for g, n in sorted(fd.summary().items()))
+            first = fd.differences[0]
+            print(f"frame {fd.number}: {len(fd.differences)} differ ({summary})")
+            print(f"  first: {first.text()}")
+            for line in first.fields():
+                print(f"    {line}")
+            for d in fd.differences[1:a.limit]:
+                print(f"  {d.text()}")
+            if len(fd.differences) > a.limit:
+                print(f"  ... {len(fd.differences) - a.limit} more (--limit)")
+    return FOUND if differ else OK
+
+
 def save_png(rgb, path: str) -> None:
     from PIL import Image
     Image.fromarray(rgb).save(path)
@@ -159,6 +189,12 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--frames", help=sel_help)
     s.add_argument("--out", help="folder for frame_NNNN.png")
     s.add_argument("--timeout", type=float, default=30.0, help="seconds to wait for a frame's end")
+    s = add("diff", cmd_diff, "two streams aligned by frame and by block.field / record type and "
+            "index, timing ignored: the first divergence with both values and provenances")
+    s.add_argument("a")
+    s.add_argument("b")
+    s.add_argument("--frames", help=sel_help)
+    s.add_argument("--limit", type=int, default=20, help="differences listed per frame (default 20)")
     return p
 
 

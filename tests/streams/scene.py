@@ -33,18 +33,20 @@ def make_driver(capture: str | None, device: str | None = None) -> Driver:
     return driver
 
 
-def frame(driver: Driver, k: int) -> np.ndarray:
+def frame(driver: Driver, k: int, red: float = 1.0) -> np.ndarray:
     """Frame ``k``: the triangle turned by k * 20 degrees, material 2's green by frame."""
-    driver.set_material(2, Material(ambient=(0.2, 0.2, 0), diffuse=(1, 0.2 + 0.1 * (k % 8), 0)))
+    driver.set_material(2, Material(ambient=(0.2, 0.2, 0), diffuse=(red, 0.2 + 0.1 * (k % 8), 0)))
     a = math.radians(20 * k)
     c, s = math.cos(a), math.sin(a)
     tri = np.array([[[-c, 0, -s], [c, 0, s], [0, 1.2, 0]]], np.float32)
     return driver.render(TriangleSet(tri, material=2))
 
 
-def capture(path: str, frames: int, device: str | None = None) -> list[np.ndarray]:
+def capture(path: str, frames: int, device: str | None = None,
+            red: dict[int, float] | None = None) -> list[np.ndarray]:
+    """Capture ``frames`` frames; ``red`` changes material 2's red in the frames it names."""
     driver = make_driver(path, device)
-    images = [frame(driver, k) for k in range(frames)]
+    images = [frame(driver, k, (red or {}).get(k, 1.0)) for k in range(frames)]
     driver.hal.close()
     return images
 

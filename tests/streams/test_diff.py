@@ -1,0 +1,35 @@
+"""diff: identical streams are the same; one changed material is found with its call."""
+from __future__ import annotations
+
+import json
+
+import scene
+from rchal.capture.reader import StreamReader
+from rcstream.cli import main
+from rcstream.diff import diff
+
+
+def test_same_stream_is_same(captured, tmp_path, capsys):
+    path, _ = captured
+    other = tmp_path / "again.rcs"
+    scene.capture(str(other), 3)
+    assert all(fd.same for fd in diff(StreamReader(path), StreamReader(other)))
+    assert main(["diff", str(path), str(other)]) == 0
+
+
+def test_changed_material_is_the_first_divergence(captured, tmp_path, capsys):
+    path, _ = captured
+    other = tmp_path / "red.rcs"
+    scene.capture(str(other), 3, red={1: 0.5})
+    fds = list(diff(StreamReader(path), StreamReader(other)))
+    assert [fd.same for fd in fds] == [True, False, True]
+    first = fds[1].differences[0]
+    assert first.key == "MATERIAL[2].diffuse_r"
+    assert first.a.label == first.b.label == "set_material"
+    assert "(1)" in first.a.shown and "(0.5)" in first.b.shown
+    writes = [d.key for d in fds[1].differences if not d.key.startswith("read ")]
+    assert writes == ["MATERIAL[2].diffuse_r"]
+    assert any(d.key.startswith("read framebuffer") for d in fds[1].differences)
+    assert main(["diff", "--json", "--frames", "1", str(path), str(other)]) == 1
+    out = json.loads(capsys.readouterr().out.splitlines()[0])
+    assert out["frame"] == 1 and out["summary"]["MATERIAL"] == 1
