@@ -57,7 +57,7 @@ def _record(tx) -> dict:
     return d
 
 
-def _payload(d: dict, where: str) -> bytes:
+def _payload(d: dict) -> bytes:
     kind = fmt.KIND_BY_NAME[d["kind"]]
     if kind in (fmt.REG_WRITE, fmt.REG_READ):
         return np.array(d["words"], dtype=np.uint32).tobytes()
@@ -73,9 +73,7 @@ def _payload(d: dict, where: str) -> bytes:
 def import_(src: str | os.PathLike, out: str | os.PathLike) -> int:
     """Write the stream a JSON Lines export describes; returns the number of records."""
     src = Path(src)
-    cctx = fmt.compressor()
-    n = 0
-    with open(src) as f, open(out, "wb") as o:
+    with open(src) as f:
         try:
             head = json.loads(f.readline())
         except ValueError:
@@ -83,27 +81,31 @@ def import_(src: str | os.PathLike, out: str | os.PathLike) -> int:
         if not isinstance(head, dict) or head.get("type") != JSONL_ID:
             raise StreamError(f"{src}: not an rcstream JSON Lines export (line 1 has no "
                               f"\"type\": \"{JSONL_ID}\")")
-        o.write(fmt.preamble(head["format"]))
-        o.write(fmt.chunk_bytes(0, head["header"].encode(), cctx))
-        seq, buf = 1, bytearray()
-        for lineno, line in enumerate(f, 2):
-            where = f"{src}:{lineno}"
-            try:
-                d = json.loads(line)
-                if "chunk" in d:
-                    if buf:
-                        o.write(fmt.chunk_bytes(seq, buf, cctx))
-                        seq, buf = seq + 1, bytearray()
-                    if d["chunk"] != seq:
-                        raise StreamError(f"{where}: chunk {d['chunk']}, expected {seq}")
-                    continue
-                buf += fmt.record_bytes(fmt.KIND_BY_NAME[d["kind"]], d["flags"], d["label"], d["t"],
-                                        d["addr"], d["n"], _payload(d, where))
-            except (KeyError, ValueError, TypeError) as e:
-                if isinstance(e, StreamError):
-                    raise
-                raise StreamError(f"{where}: not a stream record ({type(e).__name__}: {e})") from None
-            n += 1
-        if buf:
-            o.write(fmt.chunk_bytes(seq, buf, cctx))
+        o = fmt.StreamWriter(out, head["header"].encode(), head["format"])
+        try:
+            n = _records(f, o, src)
+        finally:
+            o.close()
+    return n
+
+
+def _records(f, o: "fmt.StreamWriter", src: Path) -> int:
+    """Add every record line after line 1 to ``o``; returns how many."""
+    n = 0
+    for lineno, line in enumerate(f, 2):
+        where = f"{src}:{lineno}"
+        try:
+            d = json.loads(line)
+            if "chunk" in d:
+                o.end_chunk()
+                if d["chunk"] != o.seq:
+                    raise StreamError(f"{where}: chunk {d['chunk']}, expected {o.seq}")
+                continue
+            o.add(fmt.KIND_BY_NAME[d["kind"]], d["flags"], d["label"], d["t"], d["addr"], d["n"],
+                  _payload(d))
+        except StreamError:
+            raise
+        except (KeyError, ValueError, TypeError) as e:
+            raise StreamError(f"{where}: not a stream record ({type(e).__name__}: {e})") from None
+        n += 1
     return n

@@ -102,6 +102,42 @@ def chunk_bytes(seq: int, raw: bytes | bytearray, cctx: "zstandard.ZstdCompresso
     return CHUNK.pack(CHUNK_MAGIC, seq, len(comp), len(raw), zlib.crc32(comp)) + comp
 
 
-def record_bytes(kind: int, flags: int, label: int, t_ns: int, addr: int, n: int,
-                 payload: bytes | memoryview = b"") -> bytes:
-    return RECORD.pack(kind, flags, label, t_ns, addr, n) + bytes(payload)
+class StreamWriter:
+    """Writes a stream file: the preamble, the header chunk, then records in chunks.
+
+    ``add`` buffers one record; ``end_chunk`` compresses and writes what is buffered and
+    flushes the file (the recorder calls it at every frame end); a chunk also ends when the
+    buffer passes ``CHUNK_LIMIT``.
+    """
+
+    def __init__(self, path, header: bytes, version: int = FORMAT_VERSION) -> None:
+        self._cctx = compressor()
+        self._file = open(path, "wb")
+        self._file.write(preamble(version))
+        self._buf = bytearray(header)
+        self.seq = 0
+        self.end_chunk()
+
+    @property
+    def closed(self) -> bool:
+        return self._file is None
+
+    def add(self, kind: int, flags: int, label: int, t_ns: int, addr: int, n: int, payload=b"") -> None:
+        self._buf += RECORD.pack(kind, flags, label, t_ns, addr, n)
+        self._buf += payload
+        if len(self._buf) >= CHUNK_LIMIT:
+            self.end_chunk()
+
+    def end_chunk(self) -> None:
+        if not self._buf or self._file is None:
+            return
+        self._file.write(chunk_bytes(self.seq, self._buf, self._cctx))
+        self._file.flush()
+        self.seq += 1
+        self._buf = bytearray()
+
+    def close(self) -> None:
+        if self._file is not None:
+            self.end_chunk()
+            self._file.close()
+            self._file = None

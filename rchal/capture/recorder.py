@@ -43,9 +43,6 @@ class CaptureTransport(Transport):
         self.url = inner.url
         self.path = Path(path)
         self._lock = threading.Lock()
-        self._cctx = fmt.compressor()
-        self._buf = bytearray()
-        self._seq = 0
         self._labels: dict[tuple[str, ...], int] = {(): 0}
         self._frames = 0
         self._in_frame = False
@@ -59,10 +56,7 @@ class CaptureTransport(Transport):
             "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
             "hash_limit": fmt.HASH_LIMIT, "level": fmt.LEVEL,
         }
-        self._file = open(self.path, "wb")
-        self._file.write(fmt.preamble())
-        self._buf += json.dumps(header, sort_keys=True).encode()
-        self._flush()
+        self._out = fmt.StreamWriter(self.path, json.dumps(header, sort_keys=True).encode())
         if hasattr(inner, "wait_reg"):
             self.wait_reg = self._wait_reg
         atexit.register(_close_at_exit, weakref.ref(self))
@@ -88,29 +82,20 @@ class CaptureTransport(Transport):
                 raise OverflowError(f"more than 65535 provenance labels in {self.path}")
             self._labels[label] = lid
             text = provenance.label_text(label).encode()
-            self._buf += fmt.record_bytes(fmt.LABEL, 0, 0, self._now(), lid, len(text), text)
+            self._out.add(fmt.LABEL, 0, 0, self._now(), lid, len(text), text)
         return lid
 
     def _now(self) -> int:
         return time.monotonic_ns() - self._t0
 
     def _add(self, kind: int, addr: int, n: int, payload, flags: int = 0) -> None:
-        lid = self._label()
-        self._buf += fmt.RECORD.pack(kind, flags, lid, self._now(), addr, n)
-        self._buf += payload
-        if len(self._buf) >= fmt.CHUNK_LIMIT:
-            self._flush()
+        self._out.add(kind, flags, self._label(), self._now(), addr, n, payload)
 
     def _marker(self, kind: int) -> None:
-        self._buf += fmt.RECORD.pack(kind, 0, 0, self._now(), self._frames - 1, 0)
+        self._out.add(kind, 0, 0, self._now(), self._frames - 1, 0)
 
     def _flush(self) -> None:
-        if not self._buf or self._file is None:
-            return
-        self._file.write(fmt.chunk_bytes(self._seq, self._buf, self._cctx))
-        self._file.flush()
-        self._seq += 1
-        self._buf = bytearray()
+        self._out.end_chunk()
 
     def _before_write(self) -> None:
         if self._ended:
@@ -183,20 +168,13 @@ class CaptureTransport(Transport):
 
     def close(self) -> None:
         """Write what is buffered, close the file, then the wrapped transport."""
-        with self._lock:
-            if self._file is not None:
-                self._flush()
-                self._file.close()
-                self._file = None
+        self.finish()
         self.inner.close()
 
     def finish(self) -> None:
         """Write what is buffered and close the file, leaving the wrapped transport open."""
         with self._lock:
-            if self._file is not None:
-                self._flush()
-                self._file.close()
-                self._file = None
+            self._out.close()
 
 
 def _close_at_exit(ref: "weakref.ref[CaptureTransport]") -> None:
