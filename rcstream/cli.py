@@ -151,6 +151,16 @@ def cmd_diff(a) -> int:
     return FOUND if differ else OK
 
 
+def cmd_trim(a) -> int:
+    from .select import parse
+    from .trim import trim
+    s = trim(_reader(a.file), parse(a.frames), a.output)
+    print(json.dumps(s) if a.json else
+          f"{a.output}: frames {', '.join(map(str, s['frames']))} of {a.file} "
+          f"after {s['state_bytes']} bytes of memory state")
+    return OK
+
+
 def save_png(rgb, path: str) -> None:
     from PIL import Image
     Image.fromarray(rgb).save(path)
@@ -195,6 +205,11 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("b")
     s.add_argument("--frames", help=sel_help)
     s.add_argument("--limit", type=int, default=20, help="differences listed per frame (default 20)")
+    s = add("trim", cmd_trim, "a self-contained stream: the state the selected frames need, "
+            "synthesised from the shadow model, then those frames")
+    s.add_argument("file")
+    s.add_argument("--frames", required=True, help=sel_help)
+    s.add_argument("-o", "--output", required=True)
     return p
 
 
@@ -202,11 +217,11 @@ def main(argv: list[str] | None = None) -> int:
     a = parser().parse_args(argv)
     try:
         return a.fn(a)
+    except BrokenPipeError:
+        return OK
     except (StreamError, ValueError, OSError) as e:
         print(f"rcstream {a.command}: {e}", file=sys.stderr)
         return BAD
-    except BrokenPipeError:
-        return OK
 
 
 if __name__ == "__main__":
