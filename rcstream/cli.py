@@ -161,6 +161,18 @@ def cmd_trim(a) -> int:
     return OK
 
 
+def cmd_check(a) -> int:
+    from .check import check
+    from .select import parse
+    found = 0
+    for f in check(_reader(a.file), parse(a.frames)):
+        found += 1
+        print(json.dumps(f.__dict__) if a.json else f.text())
+    if not a.json:
+        print(f"{found} findings")
+    return FOUND if found else OK
+
+
 def save_png(rgb, path: str) -> None:
     from PIL import Image
     Image.fromarray(rgb).save(path)
@@ -210,6 +222,11 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("file")
     s.add_argument("--frames", required=True, help=sel_help)
     s.add_argument("-o", "--output", required=True)
+    s = add("check", cmd_check, "static checks: read-only and reserved bits, ranges, registers "
+            "never written, unmapped or overlapping memory, records referring out of range, "
+            "reads of memory never written")
+    s.add_argument("file")
+    s.add_argument("--frames", help=sel_help)
     return p
 
 

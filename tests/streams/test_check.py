@@ -1,0 +1,82 @@
+"""check: a clean capture has no findings; each rule fires on a stream broken for it."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from rchal.capture import format as fmt
+from rchal.capture.reader import StreamReader, Tx
+from rchal.spec.records import KD_NODE
+from rchal.spec.registers import CONFIG, CONTROL, OPTION
+from rcstream.check import check
+from rcstream.cli import main
+
+
+def rewrite(src, out, change) -> None:
+    """Copy a stream record by record; ``change(tx)`` returns the records to write instead."""
+    r = StreamReader(src)
+    w = fmt.StreamWriter(out, r.header.raw)
+    for tx in r.records(labels=True):
+        for t in change(tx):
+            w.add(t.kind, t.flags, t.label_id, t.t_ns, t.addr, t.n, t.data)
+    w.close()
+
+
+def rules(path) -> set[str]:
+    return {f.rule for f in check(StreamReader(path))}
+
+
+def test_clean_capture_has_no_findings(captured, capsys):
+    assert list(check(StreamReader(captured[0]))) == []
+    assert main(["check", str(captured[0])]) == 0
+
+
+def test_each_rule_fires(captured, tmp_path, capsys):
+    src = captured[0]
+
+    def broken(tx: Tx):
+        out = [tx]
+        if tx.kind == fmt.REG_WRITE and tx.addr == OPTION.offset() and tx.frame == 1:
+            w = tx.words().copy()
+            f = OPTION.field("ray_bounce")
+            w[f.word] = (int(w[f.word]) & ~f.mask) | (15 << f.lsb)
+            w[OPTION.field("shadow").word] |= 1 << 12                  # a reserved bit
+            tx = Tx(**{**{s: getattr(tx, s) for s in Tx.__slots__}, "data": w.tobytes()})
+            out = [tx]
+        if tx.kind == fmt.REG_WRITE and tx.addr == CONTROL.offset() and tx.frame == 2:
+            junk = np.arange(64, dtype=np.uint8)   # at 255 MiB: no region is there
+            out = [Tx(fmt.MEM_WRITE, 0, "", tx.t_ns, 0x0FF0_0000, 64, junk.tobytes(), label_id=0), tx]
+        if tx.kind == fmt.MEM_WRITE and tx.label == "set_static/_write_encoded" and tx.frame == 0 \
+                and tx.n % 8 == 0 and tx.addr == first_config(src)["node"]:
+            nodes = np.frombuffer(tx.data, np.uint32).reshape(-1, 2).copy()
+            vals = KD_NODE.unpack(nodes)
+            inner = int(np.flatnonzero(vals["axis"] != 3)[0])
+            fixed = KD_NODE.pack(len(nodes), number=vals["number"], index=np.where(
+                np.arange(len(nodes)) == inner, 999, vals["index"]).astype(np.uint32), axis=vals["axis"])
+            out = [Tx(**{**{s: getattr(tx, s) for s in Tx.__slots__}, "data": fixed.tobytes()})]
+        return out
+
+    bad = tmp_path / "bad.rcs"
+    rewrite(src, bad, broken)
+    found = list(check(StreamReader(bad)))
+    got = {f.rule for f in found}
+    assert {"range", "reserved", "unmapped", "reference"} <= got, [f.text() for f in found]
+    assert any("OPTION.ray_bounce = 0xf (15): expected 0..14" in f.message for f in found)
+    assert any("right child 999" in f.message for f in found)
+    assert main(["check", "--json", str(bad)]) == 1
+    assert all(json.loads(line)["rule"] for line in capsys.readouterr().out.splitlines())
+
+
+def test_frame_with_unwritten_registers(captured, tmp_path):
+    bad = tmp_path / "nocfg.rcs"
+    rewrite(captured[0], bad, lambda tx: [] if tx.kind == fmt.REG_WRITE and tx.addr == CONFIG.offset() else [tx])
+    found = [f for f in check(StreamReader(bad)) if f.rule == "unwritten"]
+    assert found and "CONFIG.node never written" in found[0].message
+
+
+def first_config(path) -> dict:
+    for tx in StreamReader(path).records():
+        if tx.kind == fmt.REG_WRITE and tx.addr == CONFIG.offset():
+            return CONFIG.unpack(tx.words())
+    raise AssertionError("no CONFIG write")
