@@ -173,6 +173,32 @@ def cmd_check(a) -> int:
     return FOUND if found else OK
 
 
+def cmd_stats(a) -> int:
+    from .select import parse
+    from .stats import stats, text
+    rows = stats(_reader(a.file), parse(a.frames), a.baud, a.usb * 1e6)
+    print(json.dumps(rows) if a.json else text(rows, a.baud, a.usb * 1e6))
+    return OK
+
+
+def cmd_bisect(a) -> int:
+    from .bisect import bisect
+    from .select import parse
+    if len(a.device) != 2:
+        raise ValueError(f"bisect takes two --device URLs, got {len(a.device)}")
+    verdicts, first = bisect(_reader(a.file), a.device[0], a.device[1], a.psnr, a.counters,
+                             parse(a.frames))
+    if a.json:
+        print(json.dumps({"first": first, "frames": [{**v.__dict__, "psnr": None if v.psnr == float("inf")
+                                                      else v.psnr} for v in verdicts]}))
+    else:
+        for v in verdicts:
+            print(v.text())
+        print(f"first frame beyond {a.psnr} dB: {first}" if first is not None
+              else f"no frame beyond {a.psnr} dB" + (" or with other counters" if a.counters else ""))
+    return FOUND if first is not None else OK
+
+
 def save_png(rgb, path: str) -> None:
     from PIL import Image
     Image.fromarray(rgb).save(path)
@@ -226,6 +252,20 @@ def parser() -> argparse.ArgumentParser:
             "never written, unmapped or overlapping memory, records referring out of range, "
             "reads of memory never written")
     s.add_argument("file")
+    s.add_argument("--frames", help=sel_help)
+    s = add("stats", cmd_stats, "bytes per frame by region and register block, transactions per "
+            "frame, the wire time each frame would take on a serial line or USB")
+    s.add_argument("file")
+    s.add_argument("--frames", help=sel_help)
+    s.add_argument("--baud", type=int, default=3_000_000, help="serial baud rate (default 3000000)")
+    s.add_argument("--usb", type=float, default=40.0, help="USB rate in MB/s (default 40)")
+    s = add("bisect", cmd_bisect, "replay one stream on two devices and report the first frame "
+            "whose framebuffers (or counters) diverge beyond the threshold, and where")
+    s.add_argument("file")
+    s.add_argument("--device", action="append", default=[], required=True,
+                   help="a device URL; give two (e.g. inproc://?precision=f24 and ...f64)")
+    s.add_argument("--psnr", type=float, default=40.0, help="threshold in dB (default 40)")
+    s.add_argument("--counters", action="store_true", help="counters that differ diverge too")
     s.add_argument("--frames", help=sel_help)
     return p
 

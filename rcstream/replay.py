@@ -9,8 +9,8 @@ replayed device (its ``wait_reg`` or polling, with a timeout) before comparing. 
 frame's end the replayer reads REPORT and (on the model) the SIMX counters for the report
 and reads the framebuffer the registers describe.
 
-``precision`` selects a variant of the device model: SIMX.variant is set before the first
-write and kept in every recorded write of that word.
+``precision`` (or the URL's ``?precision=``) selects a variant of the device model:
+SIMX.variant is set before the first write and kept in every recorded write of that word.
 """
 from __future__ import annotations
 
@@ -84,6 +84,7 @@ class Replayer:
         self.shadow = Shadow(mem_size)
         self.is_model = int(self.transport.read_regs(SIMX.offset(), 1)[0]) == SIMX_ID
         self.variant: int | None = None
+        precision = precision or getattr(self.transport, "precision", None)
         if precision is not None:
             if precision not in VARIANTS:
                 raise ValueError(f"precision {precision!r}: expected one of {', '.join(VARIANTS)}")

@@ -80,3 +80,12 @@ def test_precision_variant_is_kept(captured):
     word = int(rp.transport.read_regs(SIMX.addr("variant"), 1)[0])
     rp.close()
     assert (word & SIMX.field("variant").mask) >> SIMX.field("variant").lsb == VARIANTS.index("f64")
+
+
+def test_bisect_finds_the_variants_apart(cornell):
+    """f24 and f64 traverse the Cornell box differently: the counters part at frame 0."""
+    from rcstream.bisect import bisect
+    verdicts, first = bisect(StreamReader(cornell[0]), "inproc://?precision=f24",
+                             "inproc://?precision=f64", threshold=0.0, counters=True)
+    assert first == 0 and verdicts[0].counters
+    assert all(a != b for a, b in verdicts[0].counters.values())
