@@ -52,9 +52,10 @@ class Shadow:
         self.mem_size = int(mem_size)
         self.regs = np.zeros(REGISTER_SPACE_BYTES // 4, dtype=np.uint32)
         for b in BLOCKS:
+            reset = b.reset_words()
             for i in range(b.count):
                 o = b.offset(i) // 4
-                self.regs[o:o + b.dwords] = b.reset_words()
+                self.regs[o:o + b.dwords] = reset
         self.reg_written = np.zeros(self.regs.size, dtype=bool)
         self.mem = np.zeros(self.mem_size, dtype=np.uint8)
         self.mem_written = np.zeros(-(-self.mem_size // MEMORY_BURST), dtype=bool)
