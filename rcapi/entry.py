@@ -17,7 +17,7 @@ import functools
 import threading
 from typing import Any, Callable
 
-from rchal.provenance import provenance
+from rchal.provenance import api_call
 
 from .errors import RCError
 
@@ -38,7 +38,7 @@ def api(fn: Callable[..., Any] | None = None, *, on_error: Any = None):
                 raise ContextClosed(f"{f.__name__} on {ctx!r}: the context was closed; make a "
                                     "new Context")
             try:
-                with provenance(f.__name__):  # the rc* call, for command-stream captures
+                with api_call(f.__name__, args, kwargs):  # for command-stream captures
                     return f(ctx, *args, **kwargs)
             except RCError as e:
                 ctx.errors.record(e.code, e.why)

@@ -5,6 +5,10 @@ The upper layers set it by calling down into rchal (``with provenance("rcFinish"
 API's entry wrapper, ``@labelled`` on driver functions), and the capture recorder reads it
 for every transaction; rchal never imports upward. A label is a tuple of names, outermost
 first: ``("rcFinish", "render")``; ``label_text`` joins it with ``/``.
+
+``api_call`` is the label of an API entry point that also tells the observers registered
+with ``observe_calls`` (the capture recorder) the call and its arguments; with no observer
+it costs what ``provenance`` costs.
 """
 from __future__ import annotations
 
@@ -17,6 +21,9 @@ _LABEL: ContextVar[tuple[str, ...]] = ContextVar("rchal_provenance", default=())
 SEPARATOR = "/"
 
 F = TypeVar("F", bound=Callable)
+CallObserver = Callable[[str, tuple, dict], None]
+"""Called as (function name, positional arguments, keyword arguments)."""
+_observers: list[CallObserver] = []
 
 
 def current() -> tuple[str, ...]:
@@ -31,6 +38,27 @@ def label_text(label: tuple[str, ...]) -> str:
 @contextmanager
 def provenance(name: str) -> Iterator[None]:
     """Append ``name`` to the label for the duration of the block."""
+    token = _LABEL.set(_LABEL.get() + (name,))
+    try:
+        yield
+    finally:
+        _LABEL.reset(token)
+
+
+def observe_calls(observer: CallObserver) -> None:
+    _observers.append(observer)
+
+
+def unobserve_calls(observer: CallObserver) -> None:
+    if observer in _observers:
+        _observers.remove(observer)
+
+
+@contextmanager
+def api_call(name: str, args: tuple, kwargs: dict) -> Iterator[None]:
+    """``provenance(name)`` that first tells every call observer about the call."""
+    for observer in list(_observers):
+        observer(name, args, kwargs)
     token = _LABEL.set(_LABEL.get() + (name,))
     try:
         yield

@@ -10,6 +10,7 @@ import json
 import sys
 from typing import Callable
 
+from rchal.capture import format as fmt
 from rchal.capture.reader import StreamError, StreamReader
 from rchal.spec.registers import VARIANTS
 
@@ -32,9 +33,9 @@ def cmd_decode(a) -> int:
     from .select import parse
     sel = parse(a.frames)
     what = set(a.what.split(","))
-    unknown = what - {"regs", "mem", "records"}
+    unknown = what - {"regs", "mem", "records", "api"}
     if unknown:
-        raise ValueError(f"--what {a.what!r}: expected a comma-separated subset of regs, mem, records")
+        raise ValueError(f"--what {a.what!r}: expected a comma-separated subset of regs, mem, records, api")
     reader = _reader(a.file)
     for frame in frames(reader, sel):
         if a.json:
@@ -57,6 +58,8 @@ def _wanted(item, sel, what) -> bool:
         return "regs" in what and (not sel.names or any(sel.shows(f.block.name) for f in item.fields))
     if isinstance(item, MemItem):
         return bool({"mem", "records"} & what) and (not sel.names or any(sel.shows(p.name) for p in item.pieces))
+    if item.tx.kind == fmt.API_CALL:
+        return "api" in what and sel.shows("api")
     return not sel.names
 
 
@@ -67,6 +70,8 @@ def _item_json(item, sel, records: bool) -> dict:
          "t_ns": t.t_ns}
     if isinstance(item, RegItem):
         d["fields"] = {f.key: {"raw": f.raw, "value": f.value} for f in item.fields if sel.shows(f.block.name)}
+    elif t.kind == fmt.API_CALL:
+        d["call"] = t.data.decode()
     elif isinstance(item, MemItem):
         d["pieces"] = [{"region": p.name, "addr": p.addr, "bytes": int(p.data.size),
                         **({"records": piece_lines(p, item.rgba_mode)} if records and sel.shows(p.name) else {})}
@@ -215,14 +220,15 @@ def parser() -> argparse.ArgumentParser:
         s.set_defaults(fn=fn)
         return s
 
-    sel_help = "frames: 3, 2-5, last, 2-5/CONTROL (a block or memory region after the slash)"
+    sel_help = ("frames: 3, 2-5, last, 2-5/CONTROL (after the slash: register blocks, memory "
+                "regions or api, comma-separated)")
     s = add("info", cmd_info, "version, device INFO, URL, frames, transactions, bytes, duration")
     s.add_argument("file")
     s = add("decode", cmd_decode, "every transaction by register field and memory record")
     s.add_argument("file")
     s.add_argument("--frames", help=sel_help)
-    s.add_argument("--what", default="regs,mem", help="regs, mem, records (comma-separated; "
-                   "records lists every memory record's fields)")
+    s.add_argument("--what", default="regs,mem,api", help="regs, mem, records, api (comma-separated; "
+                   "records lists every memory record's fields, api the rc* calls)")
     s = add("export", cmd_export, "the lossless JSON Lines form")
     s.add_argument("file")
     s.add_argument("-o", "--output", required=True)

@@ -94,6 +94,8 @@ class Item:
             v, w, timeout, waited, reached = t.wait()
             return (f"#{t.seq} wait {block_span(t.addr, 1)} & {t.n:#x} == {v:#x}: "
                     f"{'reached' if reached else 'timed out'} after {waited:.4g} s (word {w:#x}){label}")
+        if t.kind == fmt.API_CALL:
+            return f"#{t.seq} {t.data.decode()}{label}"
         return f"#{t.seq} {t.name} {t.addr}{label}"
 
     def lines(self, records: bool = False, show=lambda name: True) -> list[str]:

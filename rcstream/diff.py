@@ -3,7 +3,8 @@
 Timing is ignored: two streams are the same when every frame writes the same values to the
 same fields and records and reads the same answers. Memory is aligned by region and record
 index (``triangle[12]``), not by address, so a scene placed elsewhere still lines up; the
-addresses themselves show up as CONFIG fields. Within a frame a key's last value counts;
+addresses themselves show up as CONFIG fields. API calls (``call N``, the N-th of the frame)
+are compared by their text: the call and its arguments. Within a frame a key's last value counts;
 CONTROL reads that saw ``end`` still 0 (the driver's polling) are left out.
 """
 from __future__ import annotations
@@ -35,12 +36,26 @@ class Entry:
     label: str
     seq: int
     record: object = None
+    order: int = 0
+    """Position in the frame (the record, then the field or record within it)."""
 
 
 def entries(frame: Frame, selection: Selection = ALL) -> dict[str, Entry]:
     out: dict[str, Entry] = {}
+
+    def put(e: Entry) -> None:
+        e.order = len(out)
+        out.pop(e.key, None)
+        out[e.key] = e
+
+    calls = 0
     for item in frame.items:
         t = item.tx
+        if t.kind == fmt.API_CALL:
+            if selection.shows("api"):
+                put(Entry(f"call {calls}", "api", t.data, t.data.decode(), t.label, t.seq))
+            calls += 1
+            continue
         read = t.kind in (fmt.REG_READ, fmt.MEM_READ)
         prefix = "read " if read else ""
         if isinstance(item, RegItem):
@@ -49,17 +64,17 @@ def entries(frame: Frame, selection: Selection = ALL) -> dict[str, Entry]:
                 continue
             for f in item.fields:
                 if selection.shows(f.block.name):
-                    out[prefix + f.key] = Entry(prefix + f.key, f.block.name, f.raw, f.text(), t.label, t.seq)
+                    put(Entry(prefix + f.key, f.block.name, f.raw, f.text(), t.label, t.seq))
         elif isinstance(item, MemItem):
             if t.hashed:
                 key = f"read {t.addr:#x}+{t.n}"
-                out[key] = Entry(key, "memory", t.data, f"digest {t.data.hex()[:16]}", t.label, t.seq)
+                put(Entry(key, "memory", t.data, f"digest {t.data.hex()[:16]}", t.label, t.seq))
             for p in item.pieces:
                 if not selection.shows(p.name):
                     continue
                 if read or p.region is None or p.region.record is None:
                     key = f"{prefix}{p.name} at +{p.addr - (p.region.base if p.region else 0):#x}"
-                    out[key] = Entry(key, p.name, p.data.tobytes(), f"{p.data.size} bytes", t.label, t.seq)
+                    put(Entry(key, p.name, p.data.tobytes(), f"{p.data.size} bytes", t.label, t.seq))
                     continue
                 for rec, first, vals in p.records():
                     skip = (first * rec.size + p.region.base) - p.addr
@@ -67,7 +82,7 @@ def entries(frame: Frame, selection: Selection = ALL) -> dict[str, Entry]:
                     rows = p.data[skip:skip + n * rec.size].reshape(n, rec.size)
                     for k in range(n):
                         key = f"{p.name}[{first + k}]"
-                        out[key] = Entry(key, p.name, rows[k].tobytes(), rec.name, t.label, t.seq, rec)
+                        put(Entry(key, p.name, rows[k].tobytes(), rec.name, t.label, t.seq, rec))
     return out
 
 
@@ -81,7 +96,14 @@ class Difference:
     def text(self) -> str:
         def side(e: Entry | None) -> str:
             return "absent" if e is None else f"{_show(e)}  [{e.label}]"
-        return f"{self.key}: A {side(self.a)}; B {side(self.b)}"
+        a, b = self.a, self.b
+        if a and b and a.record is None and isinstance(a.raw, bytes) and isinstance(b.raw, bytes) \
+                and len(a.raw) == len(b.raw) and len(a.raw) % 4 == 0:
+            wa, wb = np.frombuffer(a.raw, np.uint32), np.frombuffer(b.raw, np.uint32)
+            bad = np.flatnonzero(wa != wb)
+            return (f"{self.key}: {bad.size} of {wa.size} words differ, first word {int(bad[0])}: "
+                    f"A {int(wa[bad[0]]):#010x} B {int(wb[bad[0]]):#010x}  [{a.label}] [{b.label}]")
+        return f"{self.key}: A {side(a)}; B {side(b)}"
 
     def fields(self) -> list[str]:
         """The differing fields of two records (empty for registers)."""
@@ -122,7 +144,7 @@ def compare(a: dict[str, Entry], b: dict[str, Entry], number: int) -> FrameDiff:
         ea, eb = a.get(key), b.get(key)
         if ea is None or eb is None or ea.raw != eb.raw:
             out.differences.append(Difference(key, (ea or eb).group, ea, eb))
-    out.differences.sort(key=lambda d: (d.a.seq if d.a else 1 << 62, d.b.seq if d.b else 1 << 62))
+    out.differences.sort(key=lambda d: (d.a.order if d.a else 1 << 62, d.b.order if d.b else 1 << 62))
     return out
 
 

@@ -3,7 +3,8 @@
 Line 1 holds the format version and the header chunk's JSON text verbatim; a line
 ``{"chunk": N}`` opens chunk N; every other line is one record with its kind, flags, label
 id, time, addr and n, and its payload by kind: register ``words`` (integers), memory
-``data`` (base64) or ``digest`` (hex, a hashed read), a wait's outcome, a label's ``text``.
+``data`` (base64) or ``digest`` (hex, a hashed read), a wait's outcome, the ``text`` of a
+label or an API call.
 ``prov`` is the label text, for people (import ignores it). Import re-encodes every record
 and compresses every chunk as the recorder does, so the bytes come out the same.
 """
@@ -52,7 +53,7 @@ def _record(tx) -> dict:
             d["data"] = base64.b64encode(tx.data).decode()
     elif tx.kind == fmt.WAIT:
         d.update(zip(("value", "word", "timeout", "waited", "reached"), tx.wait()))
-    elif tx.kind == fmt.LABEL:
+    elif tx.kind in (fmt.LABEL, fmt.API_CALL):
         d["text"] = tx.data.decode()
     return d
 
@@ -65,7 +66,7 @@ def _payload(d: dict) -> bytes:
         return bytes.fromhex(d["digest"]) if "digest" in d else base64.b64decode(d["data"])
     if kind == fmt.WAIT:
         return fmt.WAIT_BODY.pack(d["value"], d["word"], d["timeout"], d["waited"], int(d["reached"]))
-    if kind == fmt.LABEL:
+    if kind in (fmt.LABEL, fmt.API_CALL):
         return d["text"].encode()
     return b""
 

@@ -34,7 +34,7 @@ RECORD = struct.Struct("<BBHQII")
 WAIT_BODY = struct.Struct("<IIddB")
 """WAIT payload: awaited value, the word last read, timeout s, seconds waited, reached."""
 
-REG_WRITE, REG_READ, MEM_WRITE, MEM_READ, WAIT, FRAME_START, FRAME_END, LABEL = range(1, 9)
+REG_WRITE, REG_READ, MEM_WRITE, MEM_READ, WAIT, FRAME_START, FRAME_END, LABEL, API_CALL = range(1, 10)
 KINDS = {
     REG_WRITE: "reg_write",      # addr: register byte address; n: words; payload: the words
     REG_READ: "reg_read",        # the same, payload: the words the device returned
@@ -44,6 +44,7 @@ KINDS = {
     FRAME_START: "frame_start",  # addr: frame number; after the CONTROL write with start set
     FRAME_END: "frame_end",      # addr: frame number; after the read or wait that saw CONTROL.end
     LABEL: "label",              # addr: label id; n: bytes; payload: the label, UTF-8
+    API_CALL: "api_call",        # n: bytes; payload: the rc* call and its arguments, UTF-8
 }
 KIND_BY_NAME = {v: k for k, v in KINDS.items()}
 FLAG_HASHED = 1

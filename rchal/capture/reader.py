@@ -8,7 +8,7 @@ killed while writing) reads up to its last complete chunk and ``stopped`` says w
 
 Frames: frame 0 starts with the stream; a frame ends at its FRAME_END marker and the reads
 that follow it (framebuffer read-back, counters); the next frame starts at the first write
-after that. ``Tx.frame`` carries the number. Records after the last FRAME_END that hold no
+or API call after that. ``Tx.frame`` carries the number. Records after the last FRAME_END that hold no
 write stay in the last frame.
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ import numpy as np
 
 from . import format as fmt
 
-_WRITES = (fmt.REG_WRITE, fmt.MEM_WRITE)
+_OPENS = (fmt.REG_WRITE, fmt.MEM_WRITE, fmt.API_CALL)
 
 
 @dataclass(slots=True)
@@ -188,7 +188,7 @@ class StreamReader:
                     names[addr] = data.decode()
                     if not labels:
                         continue
-                elif kind in _WRITES and ended:
+                elif kind in _OPENS and ended:
                     frame += 1
                     ended = False
                 elif kind == fmt.FRAME_END:
@@ -214,7 +214,7 @@ def _payload_len(kind: int, flags: int, n: int) -> int | None:
         return fmt.WAIT_BODY.size
     if kind in (fmt.FRAME_START, fmt.FRAME_END):
         return 0
-    if kind == fmt.LABEL:
+    if kind in (fmt.LABEL, fmt.API_CALL):
         return n
     return None
 

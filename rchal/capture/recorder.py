@@ -18,6 +18,7 @@ import os
 import threading
 import time
 import weakref
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +60,8 @@ class CaptureTransport(Transport):
         self._out = fmt.StreamWriter(self.path, json.dumps(header, sort_keys=True).encode())
         if hasattr(inner, "wait_reg"):
             self.wait_reg = self._wait_reg
+        self._observer = _CallObserver(weakref.ref(self))
+        provenance.observe_calls(self._observer)
         atexit.register(_close_at_exit, weakref.ref(self))
 
     def __getattr__(self, name: str):
@@ -173,8 +176,50 @@ class CaptureTransport(Transport):
 
     def finish(self) -> None:
         """Write what is buffered and close the file, leaving the wrapped transport open."""
+        provenance.unobserve_calls(self._observer)
         with self._lock:
             self._out.close()
+
+    def _api_call(self, name: str, args: tuple, kwargs: dict) -> None:
+        text = f"{name}({', '.join([*map(_arg, args), *(f'{k}={_arg(v)}' for k, v in kwargs.items())])})"
+        raw = text.encode()
+        with self._lock:
+            self._before_write()
+            self._add(fmt.API_CALL, 0, len(raw), raw)
+
+
+class _CallObserver:
+    """Forwards API calls to a recorder without keeping it alive."""
+
+    def __init__(self, ref: "weakref.ref[CaptureTransport]") -> None:
+        self.ref = ref
+
+    def __call__(self, name: str, args: tuple, kwargs: dict) -> None:
+        rec = self.ref()
+        if rec is not None:
+            rec._api_call(name, args, kwargs)
+
+
+ARG_ITEMS = 16
+"""Sequences up to this long are recorded value by value; longer ones and arrays by shape and
+CRC-32, so that a diff still sees them change."""
+
+
+def _arg(v) -> str:
+    if isinstance(v, (bool, int, float, str, type(None))):
+        return repr(v)
+    if isinstance(v, (list, tuple)) and len(v) <= ARG_ITEMS and \
+            all(isinstance(x, (bool, int, float)) for x in v):
+        return repr(list(v))
+    if isinstance(v, np.ndarray) and v.size <= ARG_ITEMS:
+        return repr(v.tolist())
+    try:
+        a = np.ascontiguousarray(v)
+        if a.dtype != object:
+            return f"array{list(a.shape)} {a.dtype} crc {zlib.crc32(a.view(np.uint8).reshape(-1)):08x}"
+    except (TypeError, ValueError):
+        pass
+    return f"<{type(v).__name__}>"
 
 
 def _close_at_exit(ref: "weakref.ref[CaptureTransport]") -> None:

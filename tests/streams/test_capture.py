@@ -67,8 +67,10 @@ def test_provenance_of_rc_calls(tmp_path, monkeypatch):
     with ctx:
         ctx.rcClearColor(0.5, 0.5, 0.5, 1.0)
         ctx.rcFinish()
-    labels = {t.label for t in StreamReader(path).records()}
-    assert "rcFinish/render/_write_registers" in labels
+    txs = list(StreamReader(path).records())
+    assert "rcFinish/render/_write_registers" in {t.label for t in txs}
+    calls = [t.data.decode() for t in txs if t.kind == fmt.API_CALL]
+    assert calls == ["rcClearColor(0.5, 0.5, 0.5, 1.0)", "rcFinish()"]
 
 
 def _bytes(path):

@@ -30,7 +30,8 @@ def cornell(tmp_path_factory):
 def test_replay_on_inproc_is_identical(cornell, tmp_path, capsys):
     path, images = cornell
     results = list(replay(StreamReader(path), "inproc://"))
-    assert [r.number for r in results] == [0, 1, 2]
+    # the API calls after the last frame (rcReadPixels ...) make a frame without a start
+    assert [r.number for r in results] == [0, 1, 2, 3] and not results[3].complete
     for res, image in zip(results, images):
         assert res.complete and res.reads >= 3 and res.mismatches == []
         np.testing.assert_array_equal(res.framebuffer[:image.shape[0], :image.shape[1]], image)
@@ -38,7 +39,9 @@ def test_replay_on_inproc_is_identical(cornell, tmp_path, capsys):
         assert res.recorded_counters["ray_count_0"] == 64 * 48
     assert main(["replay", str(path), "--frames", "last", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("frame 2: 0 mismatches") and (tmp_path / "frame_0002.png").exists()
+    assert main(["replay", str(path), "--frames", "2", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "frame 2: 0 mismatches" in out and (tmp_path / "frame_0002.png").exists()
 
 
 def test_mismatches_are_all_reported_decoded(captured):
