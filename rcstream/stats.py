@@ -1,7 +1,7 @@
 """``rcstream stats``: bytes per frame by memory region and register block, transactions per
 frame, and the time each frame would take on a serial line or a USB link.
 
-The wire time counts the link protocol's framing (``rchal.spec.link``): each transaction is
+The wire time counts the link protocol's framing (``rchal.wire``): each transaction is
 a request and its answer, its data cut into frames of at most the payload both ends allow,
 each frame carrying ``OVERHEAD`` bytes; a serial byte takes 10 bits (8N1). It leaves out
 retransmissions, keepalives and the turn-around latency: it is the floor a link can reach.
@@ -12,8 +12,8 @@ from collections import Counter
 
 from rchal.capture import format as fmt
 from rchal.capture.reader import StreamReader
-from rchal.spec.link.codec import OVERHEAD
-from rchal.spec.link.protocol import DEVICE_MAX_PAYLOAD
+from rchal.wire.codec import OVERHEAD
+from rchal.wire.protocol import DEVICE_MAX_PAYLOAD
 from .decode import MemItem, RegItem, frames
 from .select import ALL, Selection
 

@@ -29,11 +29,11 @@ def test_an_unknown_inproc_option_is_a_value_error_naming_it_and_the_accepted_on
 
 
 @pytest.mark.parametrize("url, accepted", [
-    ("inproc://?speed=1", "memory_mib, precision"),
-    ("serial:///dev/null?speed=1", "timeout, reply_timeout, retries, max_payload, baud, precision"),
-    ("socket://127.0.0.1:1?speed=1", "timeout, reply_timeout, retries, max_payload, precision"),
-    ("usb://1209:0001?speed=1", "timeout, reply_timeout, retries, max_payload, precision"),
-    ("usbsim:///tmp/x.sock?speed=1", "timeout, reply_timeout, retries, max_payload, precision"),
+    ("inproc://?speed=1", "memory_mib, precision, capture"),
+    ("serial:///dev/null?speed=1", "timeout, reply_timeout, retries, max_payload, baud, precision, capture"),
+    ("socket://127.0.0.1:1?speed=1", "timeout, reply_timeout, retries, max_payload, precision, capture"),
+    ("usb://1209:0001?speed=1", "timeout, reply_timeout, retries, max_payload, precision, capture"),
+    ("usbsim:///tmp/x.sock?speed=1", "timeout, reply_timeout, retries, max_payload, precision, capture"),
 ])
 def test_every_scheme_rejects_an_unknown_option_before_opening_anything(url: str, accepted: str) -> None:
     with pytest.raises(UrlError, match=f"unknown option 'speed' for .*accepted options: {accepted}; accepted forms"):
@@ -62,7 +62,8 @@ def test_the_installed_registry_holds_the_five_schemes_with_their_forms() -> Non
         "usbsim://PATH"]
     assert registry.forms_text().endswith(
         "link URLs (serial://, socket://, usb://, usbsim://) also take "
-        "?timeout=S&reply_timeout=S&retries=N&max_payload=N; every URL takes ?precision=f24|f64|f24x|f32")
+        "?timeout=S&reply_timeout=S&retries=N&max_payload=N; every URL takes "
+        "?precision=f24|f64|f24x|f32&capture=PATH")
 
 
 def test_a_scheme_module_is_imported_only_when_a_url_names_it() -> None:

@@ -182,3 +182,16 @@ def test_killed_process_leaves_completed_frames_readable(tmp_path):
     for k in range(done + 1):
         kinds = [t.kind for t in txs if t.frame == k]
         assert fmt.FRAME_START in kinds and fmt.FRAME_END in kinds and fmt.MEM_READ in kinds, k
+
+
+def test_capture_url_option(tmp_path):
+    from rchal import open_hal
+    from rchal.capture.recorder import CaptureTransport
+    path = tmp_path / "url.rcs"
+    h = open_hal(f"inproc://?precision=f64&capture={path}")
+    assert isinstance(h.transport, CaptureTransport) and h.transport.precision == "f64"
+    h.write32(OPTION.offset(), 1)
+    h.close()
+    r = StreamReader(path)
+    assert r.header["url"].startswith("inproc://")
+    assert [t.name for t in r.records()] == ["reg_write"]

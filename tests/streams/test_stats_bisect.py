@@ -8,7 +8,7 @@ import numpy as np
 
 from rchal.capture import format as fmt
 from rchal.capture.reader import StreamReader, Tx
-from rchal.spec.link.codec import OVERHEAD
+from rchal.wire.codec import OVERHEAD
 from rcstream.bisect import bisect, psnr
 from rcstream.cli import main
 from rcstream.stats import stats, wire_bytes
