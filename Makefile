@@ -10,7 +10,7 @@ ORACLE_STAMP := $(VENV)/.oracle-deps
 JIT_HASH := $(shell cat rcdevice_sim/*.py rcdevice_sim/units/*.py rcddk/kdtree.py 2>/dev/null | cksum | cut -d" " -f1)
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache/$(JIT_HASH)
 
-.PHONY: demo test venv oracle-deps golden clean
+.PHONY: demo test venv oracle-deps golden golden-streams clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -36,6 +36,10 @@ test: $(STAMP) $(ORACLE_STAMP)
 # Regenerate the golden images of tests/golden/ (look at them before committing).
 golden: $(STAMP)
 	$(PY) -m examples.make_golden
+
+# Regenerate the golden command streams of tests/streams/golden/ (diff them before committing).
+golden-streams: $(STAMP)
+	$(PY) tests/streams/golden.py
 
 clean:
 	rm -rf $(VENV) .numba_cache out .pytest_cache .hypothesis
