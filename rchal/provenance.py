@@ -59,11 +59,8 @@ def api_call(name: str, args: tuple, kwargs: dict) -> Iterator[None]:
     """``provenance(name)`` that first tells every call observer about the call."""
     for observer in list(_observers):
         observer(name, args, kwargs)
-    token = _LABEL.set(_LABEL.get() + (name,))
-    try:
+    with provenance(name):
         yield
-    finally:
-        _LABEL.reset(token)
 
 
 def labelled(fn: F) -> F:
@@ -72,9 +69,6 @@ def labelled(fn: F) -> F:
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        token = _LABEL.set(_LABEL.get() + (name,))
-        try:
+        with provenance(name):
             return fn(*args, **kwargs)
-        finally:
-            _LABEL.reset(token)
     return wrapper  # type: ignore[return-value]
