@@ -82,7 +82,8 @@ def import_(src: str | os.PathLike, out: str | os.PathLike) -> int:
         if not isinstance(head, dict) or head.get("type") != JSONL_ID:
             raise StreamError(f"{src}: not an rcstream JSON Lines export (line 1 has no "
                               f"\"type\": \"{JSONL_ID}\")")
-        o = fmt.StreamWriter(out, head["header"].encode(), head["format"])
+        level = json.loads(head["header"]).get("level", fmt.LEVEL)
+        o = fmt.StreamWriter(out, head["header"].encode(), head["format"], level)
         try:
             n = _records(f, o, src)
         finally:

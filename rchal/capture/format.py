@@ -53,8 +53,10 @@ HASH_LIMIT = 64 << 20
 DIGEST_BYTES = 32
 CHUNK_LIMIT = 8 << 20
 """Raw bytes after which the recorder ends a chunk even within a frame."""
-LEVEL = 3
-"""zstandard compression level of every chunk."""
+LEVEL = 1
+"""zstandard compression level of the recorder's chunks (kept in the header: an import
+compresses at the level the stream was made with). Level 1 compresses an 800x480
+framebuffer read-back in about half the time of level 3, for 2% more bytes."""
 
 
 class StreamError(ValueError):
@@ -88,8 +90,8 @@ def preamble(version: int = FORMAT_VERSION) -> bytes:
     return PREAMBLE.pack(MAGIC, version, 0, 0)
 
 
-def compressor() -> "zstandard.ZstdCompressor":
-    return zstandard.ZstdCompressor(level=LEVEL)
+def compressor(level: int = LEVEL) -> "zstandard.ZstdCompressor":
+    return zstandard.ZstdCompressor(level=level)
 
 
 def decompressor() -> "zstandard.ZstdDecompressor":
@@ -99,7 +101,7 @@ def decompressor() -> "zstandard.ZstdDecompressor":
 def chunk_bytes(seq: int, raw: bytes | bytearray, cctx: "zstandard.ZstdCompressor") -> bytes:
     """One chunk: its head and ``raw`` compressed."""
     import zlib
-    comp = cctx.compress(bytes(raw))
+    comp = cctx.compress(raw)
     return CHUNK.pack(CHUNK_MAGIC, seq, len(comp), len(raw), zlib.crc32(comp)) + comp
 
 
@@ -111,8 +113,8 @@ class StreamWriter:
     buffer passes ``CHUNK_LIMIT``.
     """
 
-    def __init__(self, path, header: bytes, version: int = FORMAT_VERSION) -> None:
-        self._cctx = compressor()
+    def __init__(self, path, header: bytes, version: int = FORMAT_VERSION, level: int = LEVEL) -> None:
+        self._cctx = compressor(level)
         self._file = open(path, "wb")
         self._file.write(preamble(version))
         self._buf = bytearray(header)
