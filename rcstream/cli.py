@@ -126,10 +126,47 @@ def cmd_replay(a) -> int:
     return FOUND if found else OK
 
 
+def _diff_replay(a) -> bool:
+    """Both streams replayed on ``a.replay``: per frame the PSNR of the two framebuffers and,
+    with ``--out``, a PNG of their difference. True when a frame's framebuffers differ."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from .bisect import psnr
+    from .replay import replay
+    from .select import parse
+    sel = parse(a.frames)
+    out = Path(a.out) if a.out else None
+    if out:
+        out.mkdir(parents=True, exist_ok=True)
+    differ = False
+    for ra, rb in zip(replay(_reader(a.a), a.replay, selection=sel), replay(_reader(a.b), a.replay, selection=sel)):
+        fa, fb = ra.framebuffer, rb.framebuffer
+        if fa is None or fb is None:
+            continue
+        if fa.shape != fb.shape:
+            differ = True
+            print(f"frame {ra.number}: framebuffers of {fa.shape[1]}x{fa.shape[0]} and {fb.shape[1]}x{fb.shape[0]}")
+            continue
+        value = psnr(fa, fb)
+        differ = differ or value != float("inf")
+        png = None
+        if out is not None and value != float("inf"):
+            png = str(out / f"diff_{ra.number:04d}.png")
+            save_png(np.abs(fa.astype(np.int16) - fb.astype(np.int16)).astype(np.uint8), png)
+        line = {"frame": ra.number, "psnr": None if value == float("inf") else value, "png": png}
+        print(json.dumps(line) if a.json else f"frame {ra.number}: replayed framebuffers PSNR {value:.2f} dB"
+              + (f"; difference {png}" if png else ""))
+    return differ
+
+
 def cmd_diff(a) -> int:
     from .diff import diff
     from .select import parse
     differ = False
+    if a.replay:
+        differ = _diff_replay(a)
     for fd in diff(_reader(a.a), _reader(a.b), parse(a.frames)):
         differ = differ or not fd.same
         if a.json:
@@ -249,6 +286,9 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("b")
     s.add_argument("--frames", help=sel_help)
     s.add_argument("--limit", type=int, default=20, help="differences listed per frame (default 20)")
+    s.add_argument("--replay", metavar="URL", help="also replay both on this device and compare the "
+                   "framebuffers (PSNR)")
+    s.add_argument("--out", help="with --replay: folder for diff_NNNN.png (absolute difference)")
     s = add("trim", cmd_trim, "a self-contained stream: the state the selected frames need, "
             "synthesised from the shadow model, then those frames")
     s.add_argument("file")

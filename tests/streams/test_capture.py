@@ -1,12 +1,12 @@
 """Capture at the HAL: what the stream holds, bad input, and a killed capturing process."""
 from __future__ import annotations
 
+import json
 import os
 import signal
 import struct
 import subprocess
 import sys
-import zlib
 from pathlib import Path
 
 import numpy as np
@@ -129,7 +129,7 @@ def test_other_register_map_revision_is_refused(captured, tmp_path):
     header = dict(r.header.values, revision="0123456789ab")
     cctx = fmt.compressor()
     p = tmp_path / "rev.rcs"
-    p.write_bytes(data[:fmt.PREAMBLE.size] + fmt.chunk_bytes(0, __import__("json").dumps(header).encode(), cctx)
+    p.write_bytes(data[:fmt.PREAMBLE.size] + fmt.chunk_bytes(0, json.dumps(header).encode(), cctx)
                   + data[offsets[1]:])
     with pytest.raises(StreamError, match=f"revision 0123456789ab; this rchal.spec is revision "
                                           f"{fmt.map_revision()}"):

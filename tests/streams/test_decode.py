@@ -7,15 +7,13 @@ import numpy as np
 import pytest
 
 import scene
-from rchal.capture import format as fmt
 from rchal.capture.reader import StreamReader
 from rchal.spec.numformats import f24_encode
 from rchal.spec.records import KD_NODE, TRIANGLE
 from rcstream.cli import main
-from rcstream.decode import MemItem, RegItem, frames
+from rcstream.decode import MemItem, frames
 from rcstream.regs import fields_of
 from rcstream.select import parse
-from rcstream.shadow import Shadow
 from rchal.spec.registers import OPTION
 from rcddk.encode import triangle_records
 from rcddk.kdtree import build_kdtree

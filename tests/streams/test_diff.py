@@ -33,3 +33,17 @@ def test_changed_material_is_the_first_divergence(captured, tmp_path, capsys):
     assert main(["diff", "--json", "--frames", "1", str(path), str(other)]) == 1
     out = json.loads(capsys.readouterr().out.splitlines()[0])
     assert out["frame"] == 1 and out["summary"]["MATERIAL"] == 1
+
+
+def test_diff_replay_compares_framebuffers(captured, tmp_path, capsys):
+    path, images = captured
+    other = tmp_path / "red.rcs"
+    red = scene.capture(str(other), 3, red={1: 0.5})
+    assert main(["diff", "--json", "--replay", "inproc://", "--out", str(tmp_path), str(path), str(other)]) == 1
+    lines = [json.loads(x) for x in capsys.readouterr().out.splitlines() if '"psnr"' in x]
+    assert [x["frame"] for x in lines] == [0, 1, 2]
+    assert lines[0]["psnr"] is None and lines[2]["psnr"] is None
+    import math
+    mse = ((images[1].astype(float) - red[1].astype(float)) ** 2).mean()
+    assert math.isclose(lines[1]["psnr"], 10 * math.log10(255 ** 2 / mse))
+    assert (tmp_path / "diff_0001.png").exists() and not (tmp_path / "diff_0000.png").exists()

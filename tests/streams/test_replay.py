@@ -5,7 +5,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rchal.capture import format as fmt
 from rchal.capture.reader import StreamReader
 from rchal.spec.registers import REPORT
 from rcstream.cli import main
