@@ -39,7 +39,7 @@ golden: $(STAMP)
 
 # Regenerate the golden command streams of tests/streams/golden/ (diff them before committing).
 golden-streams: $(STAMP)
-	$(PY) tests/streams/golden.py
+	$(PY) tests/streams/golden_streams.py
 
 clean:
 	rm -rf $(VENV) .numba_cache out .pytest_cache .hypothesis

@@ -1,4 +1,4 @@
-"""Streams captured once per test session from the small scene of scene.py."""
+"""Streams captured once per test session from the small scene of stream_scene.py."""
 from __future__ import annotations
 
 import sys
@@ -8,7 +8,7 @@ import pytest
 
 pytest.importorskip("zstandard", reason="command streams need the 'streams' extra (zstandard)")
 sys.path.insert(0, str(Path(__file__).parent))
-import scene  # noqa: E402
+import stream_scene as scene  # noqa: E402
 
 FRAMES = 3
 

@@ -164,7 +164,7 @@ def test_capture_switches(tmp_path, monkeypatch):
 def test_killed_process_leaves_completed_frames_readable(tmp_path):
     path = tmp_path / "killed.rcs"
     env = dict(os.environ, PYTHONPATH=str(HERE.parent.parent))
-    proc = subprocess.Popen([sys.executable, str(HERE / "scene.py"), str(path), "--forever"],
+    proc = subprocess.Popen([sys.executable, str(HERE / "stream_scene.py"), str(path), "--forever"],
                             stdout=subprocess.PIPE, text=True, env=env)
     try:
         done = -1

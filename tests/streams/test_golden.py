@@ -1,15 +1,29 @@
 """The golden streams (golden.py): today's driver sends the same decoded stream, and each
-golden stream replays on the device with every recorded read (framebuffers included) equal."""
+golden stream replays on the device to the recorded framebuffers.
+
+What the driver sends (every write and API call) must be the same to the bit. What the
+device answers may move with the floating point of another CPU, so reads are held to the
+tolerance of tests/test_golden_examples.py: a replayed framebuffer within 40 dB PSNR of the
+recorded one, counters free; every other read the same."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from golden import GOLDEN, capture
+from golden_streams import GOLDEN, capture
+from rchal.capture import format as fmt
 from rchal.capture.reader import StreamReader
+from rchal.spec.records import FRAMEBUFFER_PACKING
+from rchal.spec.registers import OPTION
+from rcstream.bisect import psnr
+from rcstream.decode import frame_groups
 from rcstream.diff import diff
-from rcstream.replay import replay
+from rcstream.replay import Replayer
 
 NAMES = sorted(p.stem for p in GOLDEN.glob("*.rcs"))
+MIN_PSNR = 40.0
+FREE = ("REPORT.", "SIMX.")
+"""Reads whose value follows the rendering: counters."""
 
 
 def test_every_example_has_a_golden_stream():
@@ -22,13 +36,43 @@ def test_driver_sends_the_golden_stream(name, tmp_path):
     now = tmp_path / f"{name}.rcs"
     capture(name, now)
     for fd in diff(StreamReader(GOLDEN / f"{name}.rcs"), StreamReader(now)):
-        assert fd.same, (f"{name} frame {fd.number}: " + (f"only in {fd.only}" if fd.only else
-                         f"{len(fd.differences)} differ; first: {fd.differences[0].text()}"))
+        assert fd.only is None, f"{name} frame {fd.number} only in {fd.only}"
+        sent = [d for d in fd.differences if not d.key.startswith("read ")]
+        assert not sent, f"{name} frame {fd.number}: {len(sent)} differ; first: {sent[0].text()}"
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_golden_stream_replays_identically(name):
-    results = list(replay(StreamReader(GOLDEN / f"{name}.rcs"), "inproc://"))
-    assert sum(r.complete for r in results) == 3
-    for r in results:
-        assert not r.mismatches, f"{name}: {r.mismatches[0].text()}"
+def test_golden_stream_replays_to_the_recorded_framebuffers(name):
+    reader = StreamReader(GOLDEN / f"{name}.rcs")
+    rp = Replayer("inproc://", reader.header["mem_size"])
+    complete = 0
+    try:
+        for txs in frame_groups(reader):
+            res = rp.frame(txs)
+            complete += res.complete
+            other = [m for m in res.mismatches if not m.what.startswith(("framebuffer",) + FREE)]
+            assert not other, f"{name}: {other[0].text()}"
+            recorded = [t for t in txs if t.kind == fmt.MEM_READ]
+            if res.framebuffer is not None and recorded:
+                words = np.frombuffer(recorded[-1].data, np.uint32)
+                shifts = FRAMEBUFFER_PACKING[rp.shadow.field(OPTION, "rgba_mode")][:3]
+                h, w = res.framebuffer.shape[:2]
+                rec = np.stack([(words >> s) & 0xFF for s in shifts], -1).astype(np.uint8).reshape(h, -1, 3)[:, :w]
+                assert psnr(rec, res.framebuffer) >= MIN_PSNR, f"{name} frame {res.number}"
+    finally:
+        rp.close()
+    assert complete == 3
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_trimmed_golden_replays_like_the_whole(name, tmp_path):
+    """``trim --frames 2`` of every golden stream renders frame 2 as the whole stream does."""
+    from rcstream.replay import replay
+    from rcstream.select import parse
+    from rcstream.trim import trim
+    out = tmp_path / "frame2.rcs"
+    trim(StreamReader(GOLDEN / f"{name}.rcs"), parse("2"), out)
+    whole = list(replay(StreamReader(GOLDEN / f"{name}.rcs"), "inproc://", selection=parse("2")))
+    alone = list(replay(StreamReader(out), "inproc://"))
+    assert alone[0].complete
+    np.testing.assert_array_equal(alone[0].framebuffer, whole[0].framebuffer)

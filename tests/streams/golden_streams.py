@@ -1,6 +1,6 @@
 """The golden streams: every guide example captured at 64x48 (3 frames) into golden/.
 
-    make golden-streams          # or: python tests/streams/golden.py [NAME ...]
+    make golden-streams          # or: python tests/streams/golden_streams.py [NAME ...]
 
 Regenerate only when a change of the driver's stream is intended, and look at the diff
 first (``rcstream diff OLD NEW``). ``test_golden.py`` captures each example again and

@@ -1,6 +1,6 @@
 """A small scene driven through the driver kit with capture on: the tests' stream source.
 
-    python tests/streams/scene.py PATH [FRAMES] [--forever]
+    python tests/streams/stream_scene.py PATH [FRAMES] [--forever]
 
 renders 32x32 frames of a static floor and a dynamic triangle that moves every frame (and a
 material that changes colour), printing ``frame N`` after each; ``--forever`` keeps going
