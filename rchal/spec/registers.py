@@ -215,13 +215,15 @@ OPTION = Block("OPTION", 0x00100, 22, (
     _f24("camera_atten_w2", 0x54),
 ), doc="render options and camera")
 
+RAY_KINDS = ("primary", "shadow", "reflection", "refraction", "texture_shadow", "other")
+"""The kinds of ray REPORT counts: ray_count_<k> counts the rays of kind RAY_KINDS[k]."""
+
 REPORT = Block("REPORT", 0x01000, 16, (
     _f("tick_count", 0x00, access=RO, doc="modelled cycles of the last frame"),
     _f("frame_write_address", 0x04, access=RO),
     _f("bus_read_req_count", 0x08, access=RO),
-    *(_f(f"ray_count_{i}", 0x20 + 4 * i, access=RO,
-         doc=("primary", "shadow", "reflection", "refraction", "texture shadow", "other")[i] + " rays")
-      for i in range(6)),
+    *(_f(f"ray_count_{i}", 0x20 + 4 * i, access=RO, doc=kind.replace("_", " ") + " rays")
+      for i, kind in enumerate(RAY_KINDS)),
 ), doc="statistics of the last frame, read-only")
 
 AST = Block("AST", 0x03000, 14, (
@@ -291,6 +293,13 @@ SIMX_ERRORS = {
     10: "saturated or non-finite value",
 }
 """SIMX.error_code values."""
+
+(ERR_NONE, ERR_MEMORY, ERR_NODE, ERR_LIST, ERR_PRIMITIVE, ERR_WATCHDOG, ERR_STACK, ERR_TEXTURE,
+ ERR_RESOLUTION, ERR_REGISTER, ERR_SATURATED) = range(11)
+"""The SIMX_ERRORS codes by name, in code order."""
+if tuple(SIMX_ERRORS) != tuple(range(ERR_SATURATED + 1)):
+    raise ValueError(f"SIMX_ERRORS codes {tuple(SIMX_ERRORS)}: expected 0..{ERR_SATURATED}, "
+                     "one ERR_* name each")
 
 SIMX = Block("SIMX", 0x08000, 32, (
     _f("id", 0x00, access=RO, reset=SIMX_ID, doc='"RCSX": the software model answers'),
