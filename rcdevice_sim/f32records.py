@@ -24,15 +24,11 @@ from rchal.spec.records import (F32_STATE_BYTES, F32_STATE_FRAME, F32_STATE_LIGH
                                 F32_STATE_MATERIALS, FRAME_F32_VALUES, GROUP_BOX_F32,
                                 INFO_VALUES, LIGHT_COUNT, LIGHT_F32, MATERIAL_COUNT, MATERIAL_F32,
                                 PRIMITIVE_INFO_F32, TRI_COEFFICIENTS, TRIANGLE_F32)
-from rchal.spec.registers import AST, CONFIG, SIMX
+from rchal.spec.registers import AST, CONFIG, ERR_MEMORY, ERR_SATURATED, SIMX
+from .abi import L_TYPE, MAT_COLS
 from .memory import DeviceMemory
 from .regfile import RegisterFile
 from .scene import MalformedImage
-
-ERR_MEMORY, ERR_SATURATED = 1, 10
-
-CAMERA_VALUES = FRAME_F32_VALUES[:17]
-"""eye(3), basis0..2 (9), distance, pixel_size(2), start(2): the layout of the kernels' cam."""
 
 
 @dataclass
@@ -45,13 +41,9 @@ class F32Values:
     info_lod: np.ndarray       # (P,)
     groups: np.ndarray         # (G, 7) min, max, root (float64; root exact)
     frame: dict                # FRAME_F32 name -> float
-    lights: np.ndarray         # (8, 23) LIGHT_F32 values in register order
-    materials: np.ndarray      # (512, 14) MATERIAL_F32 values in register order
+    lights: np.ndarray         # (8, L_TYPE) LIGHT_F32 values in register order
+    materials: np.ndarray      # (512, MAT_COLS) MATERIAL_F32 values in register order
     transmit: np.ndarray       # (512, 3) shadow transmittance per material
-
-    @property
-    def camera(self) -> np.ndarray:
-        return np.array([self.frame[k] for k in CAMERA_VALUES], dtype=np.float64)
 
 
 class F32Decoder:
@@ -134,5 +126,5 @@ def _decode_state(w: np.ndarray):
     lights = f[s:s + LIGHT_COUNT * LIGHT_F32.dwords].reshape(LIGHT_COUNT, LIGHT_F32.dwords)
     s = F32_STATE_MATERIALS // 4
     mats = f[s:s + MATERIAL_COUNT * MATERIAL_F32.dwords].reshape(MATERIAL_COUNT, MATERIAL_F32.dwords)
-    return (frame, np.ascontiguousarray(lights[:, :23]), np.ascontiguousarray(mats[:, :14]),
-            np.ascontiguousarray(mats[:, 14:17]))
+    return (frame, np.ascontiguousarray(lights[:, :L_TYPE]), np.ascontiguousarray(mats[:, :MAT_COLS]),
+            np.ascontiguousarray(mats[:, MAT_COLS:MAT_COLS + 3]))

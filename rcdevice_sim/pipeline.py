@@ -33,7 +33,7 @@ like ``fx`` (None: no texture unit in the kernel, 1: texture unit). Measured on 
 simple examples at 800x480 (docs/precision.md): the texture unit's code alone costs 10-20%
 of a frame that never fetches a texel, the other units' skipped code is within the noise,
 so only the texture unit pays for the extra compiled kernel (about 15 s of a cold start
-each). The image is the same with every unit on (SIMX.force_full, ALL_UNITS, tex=1).
+each). The image is the same with every unit on (SIMX.force_full, abi.ALL_UNITS, tex=1).
 """
 from __future__ import annotations
 
@@ -41,51 +41,37 @@ import numpy as np
 from numba import njit, prange, set_parallel_chunksize
 
 from rchal.spec.registers import UNIT_SECONDARY, UNIT_SHADOW, UNIT_TOP_LEVEL
+from .abi import (CAM_DISTANCE, CAM_EYE, C_ERR, C_ERR_ADDR, C_NAN, C_PIXELS, C_RAY,
+                  FLAG_TEXTURE_ONLY, FP_BARY_ERR, FP_BG, FP_CA_END, FP_CA_START, FP_CA_W, FP_OFFSET,
+                  FP_THRESHOLD, FP_TMIN, G_GROUPS, G_INFO_LOD, G_INFO_N, G_INFO_UV, G_LEAF_F,
+                  G_LEAF_I, G_NODES_F, G_NODES_I, G_TRI_FLAGS, G_TRI_MAT, IP_BOUNCE, IP_CAM_ATTEN,
+                  IP_COLOR_SHADOW, IP_H, IP_LOD, IP_NORMAL_MAP, IP_SHADOW, IP_SHIFTS, IP_STRIDE,
+                  IP_UNITS, IP_W, IP_WATCHDOG, KIND_OTHER, KIND_PRIMARY, KIND_REFLECTION,
+                  KIND_REFRACTION, KIND_SHADOW, L_TYPE, M_AMB, M_DIFF, M_REFL, M_RIDX, M_SPEC,
+                  M_TRANS, N_V, SF_COLS, SH_LIGHTS, SH_MATERIALS, SH_TEX_DATA, SH_TEX_TABLE,
+                  SI_COLS, SI_DEPTH, SI_EXCLUDE, SI_KIND, SLOT_DIFFUSE, SLOT_NORMAL, S_D, S_O, S_T,
+                  S_W, TT_ENABLE, TYPE_DIRECTIONAL, TYPE_SPOT, V_AD, V_AMB, V_COL, V_D, V_DIFF,
+                  V_INV, V_L, V_LINV, V_N, V_O, V_P, V_RD, V_REFL, V_REFR, V_RO, V_RW, V_S, V_SO,
+                  V_TAU, V_TD, V_TO, V_TW, V_UV, V_W)
 from .units.f24x import add, div, dot3, is_on, mul, sqrt, sub
 from .units.jit import helper, kernel
 
 from .units.framebuffer import to_byte
 from .units.hitpoint import hit_position, mapped_normal, surface
 from .units.raygen import reciprocal
-from .units.secondary import RAY_STACK, SF_COLS, SI_COLS, SI_DEPTH, SI_EXCLUDE, SI_KIND, S_D, \
-    S_O, S_T, S_W, max3, offset_origin, push, reflect, refract
-from .units.shading import L_TYPE, M_AMB, M_DIFF, M_REFL, M_RIDX, M_SPEC, M_TRANS, \
-    TYPE_DIRECTIONAL, TYPE_SPOT, distance_attenuation, light_terms, light_vector, spot_factor
-from .units.shadow import FLAG_TEXTURE_ONLY, transmittance
-from .units.texture import SLOT_DIFFUSE, SLOT_NORMAL, TT_ENABLE, bilinear, nearest, select_level
-from .units.traversal import G_GROUPS, G_INFO_LOD, G_INFO_N, G_INFO_UV, G_LEAF_F, G_LEAF_I, \
-    G_NODES_F, G_NODES_I, G_TRI_FLAGS, G_TRI_MAT, STACK, box_interval, closest_hit
+from .units.secondary import RAY_STACK, max3, offset_origin, push, reflect, refract
+from .units.shading import distance_attenuation, light_terms, light_vector, spot_factor
+from .units.shadow import transmittance
+from .units.texture import bilinear, nearest, select_level
+from .units.traversal import STACK, box_interval, closest_hit
 from .units.packets import LANES, PACKET_STACK, PF_ROWS, SK_ROWS, TILE, primary_hits
 
 TILE_CHUNK = 4
 """Tiles a thread takes at a time (dynamic scheduling: a core shared with another process
 must not hold up the frame with a fixed half of the tiles)."""
 T_MAX = 3.689e19
+"""The distance of "no hit yet": just below the largest f24 magnitude."""
 MAX_RAYS = 256
-
-ALL_UNITS = 15
-"""Every SIMX_UNITS bit: the full pipeline (SIMX.force_full)."""
-
-# counters per tile
-C_NODES, C_TRIS, C_TEXELS, C_RAY, C_PIXELS, C_ERR, C_ERR_ADDR, C_NAN = 0, 1, 2, 3, 9, 10, 11, 12
-N_COUNTERS = 13
-KIND_PRIMARY, KIND_SHADOW, KIND_REFLECTION, KIND_REFRACTION, KIND_TEXTURE_SHADOW, KIND_OTHER = range(6)
-
-# float frame parameters
-FP_BG, FP_THRESHOLD, FP_TMIN, FP_CA_START, FP_CA_END, FP_CA_W, FP_OFFSET, FP_BARY_ERR = \
-    0, 3, 4, 5, 6, 7, 10, 11
-N_FP = 12
-"""FP_OFFSET: the secondary-ray origin offset (secondary.OFFSET_REL*), FP_BARY_ERR: the
-barycentric error bound (traversal.BARY_ERR_*), both set by the records' format."""
-# integer frame parameters
-IP_W, IP_H, IP_STRIDE, IP_SHADOW, IP_COLOR_SHADOW, IP_LOD, IP_NORMAL_MAP, IP_BOUNCE, \
-    IP_CAM_ATTEN, IP_WATCHDOG, IP_UNITS, IP_SHIFTS = range(12)
-N_IP = IP_SHIFTS + 3
-
-# scratch vector rows
-(V_O, V_D, V_INV, V_P, V_N, V_L, V_LINV, V_SO, V_AD, V_S, V_TAU, V_COL, V_W, V_REFL, V_REFR,
- V_UV, V_AMB, V_DIFF, V_RO, V_RD, V_RW, V_TO, V_TD, V_TW) = range(24)
-N_V = 24
 
 
 @helper
@@ -115,7 +101,8 @@ def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shad
     sec = ip[IP_UNITS] & UNIT_SECONDARY
     tri_mat, tri_flags, info_n, info_uv, info_lod = geo[G_TRI_MAT], geo[G_TRI_FLAGS], geo[G_INFO_N], \
         geo[G_INFO_UV], geo[G_INFO_LOD]
-    materials, lights, tex_table, tex_data = shade[0], shade[1], shade[3], shade[4]
+    materials, lights, tex_table, tex_data = shade[SH_MATERIALS], shade[SH_LIGHTS], \
+        shade[SH_TEX_TABLE], shade[SH_TEX_DATA]
     o, d, p, n, uv = v[V_O], v[V_D], v[V_P], v[V_N], v[V_UV]
     col, refl, refr, amb, diff = v[V_COL], v[V_REFL], v[V_REFR], v[V_AMB], v[V_DIFF]
     one = ft(1.0)
@@ -130,7 +117,7 @@ def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shad
     textured = is_on(tex) and trow[TT_ENABLE] != 0
     alpha = 0
     if textured:
-        level = select_level(path, info_lod[prim], cam[12], trow, ip[IP_LOD])
+        level = select_level(path, info_lod[prim], cam[CAM_DISTANCE], trow, ip[IP_LOD])
         bilinear(tex_data, trow, level, uv[0], uv[1], texel, counters)
         for c in range(3):
             amb[c] = div(ft(texel[c]), ft(256.0), fx)
@@ -146,7 +133,7 @@ def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shad
         return False, False, KIND_REFRACTION, err
     nrow = tex_table[mi, SLOT_NORMAL]
     if is_on(tex) and ip[IP_NORMAL_MAP] and nrow[TT_ENABLE] != 0:
-        level = select_level(path, info_lod[prim], cam[12], nrow, ip[IP_LOD])
+        level = select_level(path, info_lod[prim], cam[CAM_DISTANCE], nrow, ip[IP_LOD])
         nearest(tex_data, nrow, level, uv[0], uv[1], texel, counters)
         flipped = mapped_normal(info_n, prim, texel, d, n, fx)
     a = mat[M_RIDX]
@@ -325,7 +312,7 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
             for c in range(3):
                 col[c] = ft(0.0)
                 w[c] = ft(1.0)
-                o[c] = cam[c]
+                o[c] = cam[CAM_EYE + c]
                 d[c] = res_f[k, 3 + c]
             # typed int64 from the start: a literal first value (Literal[int](0)) would make
             # numba compile closest_hit and shade_hit once more for it (~20 s of a cold start)

@@ -25,15 +25,17 @@ import numpy as np
 from numba import njit
 
 from rchal.spec.numformats import F24_MAX_MAG, f16_decode_array, f24_decode_array
-from rchal.spec.records import (GROUP_BOX, KD_NODE, MATERIAL_COUNT, PRIM_TYPE_GROUP,
-                                PRIM_TYPE_TRIANGLE, PRIMITIVE_INFO, TRANSMIT, TRIANGLE)
-from rchal.spec.registers import AST, CONFIG, LIGHT, MATERIAL, SIMX_ERRORS
+from rchal.spec.records import (GROUP_BOX, INFO_VALUES, KD_NODE, MATERIAL_COUNT, PRIM_TYPE_GROUP,
+                                PRIM_TYPE_TRIANGLE, PRIMITIVE_INFO, TRANSMIT, TRI_COEFFICIENTS,
+                                TRIANGLE)
+from rchal.spec.registers import (AST, CONFIG, ERR_LIST, ERR_MEMORY, ERR_NODE, ERR_PRIMITIVE,
+                                  ERR_REGISTER, ERR_SATURATED, ERR_WATCHDOG, LIGHT, MATERIAL,
+                                  SIMX_ERRORS)
+from .abi import (G, GB_ROOT, LEAF_AXIS, LEAF_COEF, LEAF_COLS, LEAF_PRIM, L_ATT_ON, L_TYPE,
+                  LIGHT_COLS, LIGHT_COLUMNS, MAT_COLS, TRI_FLAG_BITS)
 from .memory import DeviceMemory
 from .regfile import RegisterFile
-from .units.shading import LIGHT_COLS, MAT_COLS
-from .units.traversal import LEAF_AXIS, LEAF_COLS, LEAF_PRIM
 
-ERR_MEMORY, ERR_NODE, ERR_LIST, ERR_PRIM, ERR_WATCHDOG, ERR_REGISTER, ERR_SATURATED = 1, 2, 3, 4, 5, 9, 10
 MAX_SCAN_STEPS = 1 << 24
 SCAN_STACK = 1 << 16
 MAX_GROUPS = 64
@@ -102,7 +104,7 @@ def scan_tree(words, node_w, list_w, prim_w, root, max_steps, visited, prim_used
             for e in range(number):
                 p = np.int64(words[lw + e])
                 if p >= prim_used.shape[0] or prim_w + 8 * p + 8 > n_words:
-                    out[3] = ERR_PRIM
+                    out[3] = ERR_PRIMITIVE
                     out[4] = p
                     return
                 prim_used[p] = 1
@@ -154,19 +156,21 @@ class SceneArrays:
             node_i = node_f.view(itype)
             node_i[:, 1] = (self.node_index << 3) | self.node_axis
             tri = np.concatenate([self.tri, self.tri_axis[:, None].astype(np.float32)], axis=1)
-            # the records in leaf order (traversal.G_LEAF_F): a leaf's triangles are contiguous
+            # the records in leaf order (abi.G_LEAF_F): a leaf's triangles are contiguous
             # (list entries outside every leaf, such as the group entries, may name anything:
             # the kernels never read them)
             src = np.where(self.lists < self.tri.shape[0], self.lists, 0)
             leaf_f = np.zeros((self.lists.size, LEAF_COLS), dtype=dtype)
             leaf_i = leaf_f.view(itype)
             if self.tri.shape[0]:
-                leaf_f[:, :9] = self.tri[src]
+                leaf_f[:, LEAF_COEF:LEAF_COEF + len(TRI_COEFFICIENTS)] = self.tri[src]
                 leaf_i[:, LEAF_AXIS] = self.tri_axis[src]
             leaf_i[:, LEAF_PRIM] = self.lists
-            t = (f(self.groups), node_f, node_i, self.lists.astype(np.int32), f(tri),
-                 self.tri_mat, self.tri_flags, f(self.info_n), f(self.info_uv), f(self.info_lod),
-                 leaf_f, leaf_i, node_f.reshape(-1), node_i.reshape(-1))
+            t = G.tuple_of(GROUPS=f(self.groups), NODE_F=node_f, NODE_I=node_i,
+                           LISTS=self.lists.astype(np.int32), TRI=f(tri), TRI_MAT=self.tri_mat,
+                           TRI_FLAGS=self.tri_flags, INFO_N=f(self.info_n), INFO_UV=f(self.info_uv),
+                           INFO_LOD=f(self.info_lod), LEAF_F=leaf_f, LEAF_I=leaf_i,
+                           NODES_F=node_f.reshape(-1), NODES_I=node_i.reshape(-1))
             self._typed[dtype] = t
         return t
 
@@ -226,10 +230,10 @@ class SceneDecoder:
             p = int(self.mem.words[la // 4])
             pa = cfg["primitive"] + 32 * p
             if pa % 4 or not self.mem.in_range(pa, 32):
-                raise MalformedImage(ERR_PRIM, p, "group box primitive outside device memory")
+                raise MalformedImage(ERR_PRIMITIVE, p, "group box primitive outside device memory")
             rec = GROUP_BOX.unpack(np.array(self.mem.read(pa, 32)).view(np.uint32))
             if int(rec["type"][0]) != PRIM_TYPE_GROUP:
-                raise MalformedImage(ERR_PRIM, p, "group list entry does not reference a group box")
+                raise MalformedImage(ERR_PRIMITIVE, p, "group list entry does not reference a group box")
             rows.append([rec["min_x"][0], rec["min_y"][0], rec["min_z"][0], rec["max_x"][0],
                          rec["max_y"][0], rec["max_z"][0], rec["root"][0]])
         return np.array(rows, dtype=np.float64)
@@ -255,7 +259,7 @@ class SceneDecoder:
         nw = words.size
         visited = np.zeros(max(0, (nw - cfg["node"] // 4) // 2), dtype=np.uint8)
         prim_used = np.zeros(max(0, (nw - cfg["primitive"] // 4) // 8), dtype=np.uint8)
-        for root in groups[:, 6]:
+        for root in groups[:, GB_ROOT]:
             scan_tree(words, cfg["node"] // 4, cfg["list"] // 4, cfg["primitive"] // 4,
                       int(root), MAX_SCAN_STEPS, visited, prim_used, out)
             if out[3]:
@@ -286,13 +290,13 @@ def _validate_used(used: np.ndarray, tris, info) -> np.ndarray:
     coef_raw, axis, mat, _flags, ptype = tris[4], tris[1], tris[2], tris[3], tris[5]
     bad = used[ptype[used] != PRIM_TYPE_TRIANGLE]
     if bad.size:
-        raise MalformedImage(ERR_PRIM, int(bad[0]), "a leaf references a primitive that is not a triangle")
+        raise MalformedImage(ERR_PRIMITIVE, int(bad[0]), "a leaf references a primitive that is not a triangle")
     bad = used[axis[used] > 2]
     if bad.size:
-        raise MalformedImage(ERR_PRIM, int(bad[0]), "triangle with projection axis 3")
+        raise MalformedImage(ERR_PRIMITIVE, int(bad[0]), "triangle with projection axis 3")
     bad = used[mat[used] >= MATERIAL_COUNT]
     if bad.size:
-        raise MalformedImage(ERR_PRIM, int(bad[0]), f"material name {int(mat[bad[0]])} above 511")
+        raise MalformedImage(ERR_PRIMITIVE, int(bad[0]), f"material name {int(mat[bad[0]])} above 511")
     for raw in (coef_raw, info[3]):
         sat = (raw[used] & F24_MAX_MAG) == F24_MAX_MAG
         if sat.any():
@@ -308,26 +312,18 @@ def _decode_nodes(b: np.ndarray):
     return split.astype(np.float32), f["index"].astype(np.int64), axis
 
 
-_TRI_F = ("bd", "cd", "bnu", "bnv", "cnu", "cnv", "nd", "nu", "nv")
-
-
 def _decode_triangles(b: np.ndarray):
     w = b.view(np.uint32)
-    raw = np.stack([TRIANGLE.raw(w, k) for k in _TRI_F], axis=1)
-    flags = (TRIANGLE.raw(w, "transmittance_shadow") | (TRIANGLE.raw(w, "texture_only") << 1)
-             | (TRIANGLE.raw(w, "texture_alpha_shadow") << 2))
+    raw = np.stack([TRIANGLE.raw(w, k) for k in TRI_COEFFICIENTS], axis=1)
+    flags = sum(TRIANGLE.raw(w, name) << bit for bit, name in enumerate(TRI_FLAG_BITS))
     return (np.ascontiguousarray(f24_decode_array(raw)), TRIANGLE.raw(w, "axis").astype(np.int32),
             TRIANGLE.raw(w, "mat_index").astype(np.int32), flags.astype(np.int32), raw,
             TRIANGLE.raw(w, "type"))
 
 
-_INFO_N = tuple(f"n{i}_{c}" for i in range(3) for c in "xyz")
-_INFO_UV = tuple(f"{c}{i}" for i in range(3) for c in "uv")
-
-
 def _decode_info(b: np.ndarray):
     w = b.view(np.uint32)
-    raw = np.stack([PRIMITIVE_INFO.raw(w, k) for k in _INFO_N + _INFO_UV + ("base_lod",)], axis=1)
+    raw = np.stack([PRIMITIVE_INFO.raw(w, k) for k in INFO_VALUES], axis=1)
     vals = f24_decode_array(raw)
     return (np.ascontiguousarray(vals[:, :9]), np.ascontiguousarray(vals[:, 9:15]),
             np.ascontiguousarray(vals[:, 15]), raw)
@@ -344,15 +340,16 @@ def decode_materials(regs: RegisterFile) -> tuple[np.ndarray, np.ndarray]:
     s = MATERIAL.base // 4
     w = regs.words[s:s + MATERIAL.count * MATERIAL.stride // 4].reshape(MATERIAL.count, -1)
     vals = f24_decode_array(w[:, :MAT_COLS])
-    return np.ascontiguousarray(vals), np.ascontiguousarray(w[:, 14:16])
+    return np.ascontiguousarray(vals), np.ascontiguousarray(w[:, MAT_COLS:MAT_COLS + 2])
 
 
 def decode_lights(regs: RegisterFile, count: int) -> np.ndarray:
-    """(count, LIGHT_COLS) float32 light values: 23 f24 values, type, attenuation on."""
+    """(count, LIGHT_COLS) float32 light values: the f24 values, type, attenuation on."""
     s = LIGHT.base // 4
     w = regs.words[s:s + LIGHT.count * LIGHT.stride // 4].reshape(LIGHT.count, -1)[:count]
     out = np.zeros((count, LIGHT_COLS), dtype=np.float32)
-    out[:, :23] = f24_decode_array(w[:, :23])
-    out[:, 23] = w[:, 23] & 3
-    out[:, 24] = (w[:, 23] >> 2) & 1
+    out[:, :L_TYPE] = f24_decode_array(w[:, :L_TYPE])
+    for col in (L_TYPE, L_ATT_ON):
+        f = LIGHT.field(LIGHT_COLUMNS[col])
+        out[:, col] = (w[:, f.word] & f.mask) >> f.lsb
     return out

@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .abi import CAM_PIXEL_SIZE, CAM_START
+
 FACTOR = 2
 """Samples per pixel along each axis."""
-CAM_PIXEL_SIZE, CAM_START = 13, 15
-"""Where the pipeline's camera vector holds pixel_size (x, y) and start (x, y)."""
 
 
 def sample_camera(cam: np.ndarray) -> np.ndarray:

@@ -18,13 +18,11 @@ import numpy as np
 
 from rchal.spec.records import MAX_TEXTURE_LOG, MIN_TEXTURE_LOG, TEXTURE_ADDRESS_UNIT, \
     mip_level_count, mip_level_offset, texel_index
-from rchal.spec.registers import MATERIAL, TEXWORD_FIELDS
+from rchal.spec.registers import ERR_TEXTURE, MATERIAL, TEXWORD_FIELDS
+from .abi import MAX_LEVELS, N_SLOTS, SLOT_DIFFUSE, SLOT_NORMAL, TT_COLS, TT_ENABLE, TT_LOGH, \
+    TT_LOGW, TT_MAXLEVEL, TT_MIPMAP, TT_MIRROR_U, TT_MIRROR_V, TT_OFF, TT_REPEAT_U, TT_REPEAT_V
 from .memory import DeviceMemory
 from .scene import MalformedImage
-from .units.texture import MAX_LEVELS, SLOT_DIFFUSE, SLOT_NORMAL, TT_COLS, TT_ENABLE, TT_LOGH, \
-    TT_LOGW, TT_MAXLEVEL, TT_MIPMAP, TT_MIRROR_U, TT_MIRROR_V, TT_OFF, TT_REPEAT_U, TT_REPEAT_V
-
-ERR_TEXTURE = 7
 _TW = {name: (lsb, width) for name, lsb, width in TEXWORD_FIELDS}
 
 
@@ -89,8 +87,8 @@ class TextureCache:
         return key, gen, data
 
     def frame_tables(self, texwords: np.ndarray, used_materials: np.ndarray, texture_base: int):
-        """(tex_table (512, 2, TT_COLS) int64, tex_data (N, 4) uint8) for the frame."""
-        table = np.zeros((texwords.shape[0], 2, TT_COLS), dtype=np.int64)
+        """(tex_table (512, N_SLOTS, TT_COLS) int64, tex_data (N, 4) uint8) for the frame."""
+        table = np.zeros((texwords.shape[0], N_SLOTS, TT_COLS), dtype=np.int64)
         wanted = []
         for m in used_materials:
             for slot in (SLOT_DIFFUSE, SLOT_NORMAL):

@@ -34,11 +34,12 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
+from rchal.spec.numformats import F24_MAX
+
 FX_ON = 1
 """The value of ``fx`` that switches the f24 arithmetic on (any integer does)."""
 FX_OFF = None
 
-F24_MAX = 3.6893206672442393e19          # 0x7FFFFF
 _F64_LOW = np.uint64((1 << 36) - 1)      # float64 fraction bits below the 16 f24 ones
 _F32_LOW = np.uint32(0x7F)               # float32 fraction bits below the 16 f24 ones
 _F64_FLUSH_E = np.uint64(1023 - 62)      # biased float64 exponent of 2^-62

@@ -42,8 +42,8 @@ from numba import njit
 from .f24x import add, div, mul, sub
 from .jit import helper
 from .raygen import inverse, pixel_direction
-from .traversal import BARY_CAP, BARY_EPS, C_NODES, C_TRIS, LEAF_AXIS, LEAF_PRIM, ULP5, \
-    closest_hit, inside_score
+from ..abi import C_NODES, C_TRIS, CAM_EYE, GB_MAX, GB_MIN, GB_ROOT, LEAF_AXIS, LEAF_PRIM
+from .traversal import BARY_CAP, BARY_EPS, ULP5, closest_hit, inside_score
 
 TILE = 16
 """The pipeline's tile side (pipeline.TILE is this one)."""
@@ -204,8 +204,8 @@ def _walk(pf, sk_n, sk_f, tmin, tmax, groups, node_f, node_i, leaf_f, leaf_i, wa
             for a in range(3):
                 o = pf[(R_O + a) * LANES + j]
                 inv = pf[(R_INV + a) * LANES + j]
-                t1 = mul(sub(groups[g, a], o, fx), inv, fx)
-                t2 = mul(sub(groups[g, 3 + a], o, fx), inv, fx)
+                t1 = mul(sub(groups[g, GB_MIN + a], o, fx), inv, fx)
+                t2 = mul(sub(groups[g, GB_MAX + a], o, fx), inv, fx)
                 lo = t2 if t1 > t2 else t1
                 hi = t1 if t1 > t2 else t2
                 near = lo if lo > near else near
@@ -219,7 +219,7 @@ def _walk(pf, sk_n, sk_f, tmin, tmax, groups, node_f, node_i, leaf_f, leaf_i, wa
             n_act += hit
         if n_act == 0:
             continue
-        node = np.uint64(np.int64(groups[g, 6]))
+        node = np.uint64(np.int64(groups[g, GB_ROOT]))
         sp = 0
         while True:
             n2 = node + node
@@ -301,7 +301,7 @@ def primary_hits(tx, ty, width, height, cam, tmin, tmax, groups, node_f, node_i,
 
     Writes res_i[k] = (prim, error) and res_f[k] = (t, beta, gamma, direction) of the tile's pixel
     k = yy * TILE + xx (pixels off the screen are left alone): closest_hit's results for the
-    ray from the eye (cam[0:3]) through the pixel. ``cam`` is the pipeline's camera vector;
+    ray from the eye (CAM_EYE) through the pixel. ``cam`` is the pipeline's camera vector;
     ``pf``, ``sk_n``, ``sk_f`` the packet's scratch (PF_ROWS * LANES, PACKET_STACK,
     (PACKET_STACK, SK_ROWS * LANES)); ``ray`` ((3, 3) or more rows) and ``stk_*``
     closest_hit's scratch for the fallback. Node steps and triangle tests are added to
@@ -324,9 +324,9 @@ def primary_hits(tx, ty, width, height, cam, tmin, tmax, groups, node_f, node_i,
                 valid = (x < width) & (y < height)
                 d0, d1, d2 = pixel_direction(cv, x, y, fx)
                 pf[R_VALID * LANES + j] = ft(1.0) if valid else ft(0.0)
-                pf[R_O * LANES + j] = cv[0]
-                pf[(R_O + 1) * LANES + j] = cv[1]
-                pf[(R_O + 2) * LANES + j] = cv[2]
+                pf[R_O * LANES + j] = cv[CAM_EYE]
+                pf[(R_O + 1) * LANES + j] = cv[CAM_EYE + 1]
+                pf[(R_O + 2) * LANES + j] = cv[CAM_EYE + 2]
                 pf[R_D * LANES + j] = d0
                 pf[(R_D + 1) * LANES + j] = d1
                 pf[(R_D + 2) * LANES + j] = d2

@@ -13,10 +13,10 @@ to f24 (the f24x variant).
 from __future__ import annotations
 
 import numpy as np
+from rchal.spec.numformats import F24_MAX
+from ..abi import CAM_BASIS0, CAM_BASIS1, CAM_BASIS2, CAM_DISTANCE, CAM_PIXEL_SIZE, CAM_START
 from .f24x import add, div, dot3, mul, sqrt
 from .jit import helper
-
-INV_ZERO = 3.6893206672442393e19
 
 
 @helper
@@ -27,14 +27,15 @@ def pixel_direction(cam, x, y, fx=None):
     basis2(3), distance, pixel_size(2), start(2). Written without a branch (the
     normalisation is selected), so that a loop over pixels vectorises.
     """
-    ft = type(cam[12])
+    ft = type(cam[CAM_DISTANCE])
     one = ft(1.0)
-    dx = add(cam[15], mul(ft(x), cam[13], fx), fx)
-    dy = add(cam[16], mul(ft(y), cam[14], fx), fx)
-    dz = -cam[12]
-    d0 = add(add(mul(cam[3], dx, fx), mul(cam[6], dy, fx), fx), mul(cam[9], dz, fx), fx)
-    d1 = add(add(mul(cam[4], dx, fx), mul(cam[7], dy, fx), fx), mul(cam[10], dz, fx), fx)
-    d2 = add(add(mul(cam[5], dx, fx), mul(cam[8], dy, fx), fx), mul(cam[11], dz, fx), fx)
+    dx = add(cam[CAM_START], mul(ft(x), cam[CAM_PIXEL_SIZE], fx), fx)
+    dy = add(cam[CAM_START + 1], mul(ft(y), cam[CAM_PIXEL_SIZE + 1], fx), fx)
+    dz = -cam[CAM_DISTANCE]
+    r, u, b = CAM_BASIS0, CAM_BASIS1, CAM_BASIS2
+    d0 = add(add(mul(cam[r], dx, fx), mul(cam[u], dy, fx), fx), mul(cam[b], dz, fx), fx)
+    d1 = add(add(mul(cam[r + 1], dx, fx), mul(cam[u + 1], dy, fx), fx), mul(cam[b + 1], dz, fx), fx)
+    d2 = add(add(mul(cam[r + 2], dx, fx), mul(cam[u + 2], dy, fx), fx), mul(cam[b + 2], dz, fx), fx)
     d = (d0, d1, d2)
     n = sqrt(dot3(d, d, fx), fx)
     pos = n > 0
@@ -56,7 +57,7 @@ def inverse(x, fx=None):
     ft = type(x)
     nonzero = x != 0
     r = div(ft(1.0), x if nonzero else ft(1.0), fx)
-    return r if nonzero else (ft(-INV_ZERO) if np.signbit(x) else ft(INV_ZERO))
+    return r if nonzero else (ft(-F24_MAX) if np.signbit(x) else ft(F24_MAX))
 
 
 @helper

@@ -21,18 +21,13 @@ None bare, FX_ON rounded to f24 for the f24x variant).
 """
 from __future__ import annotations
 
+from ..abi import S_D, S_O, S_T, S_W, SI_DEPTH, SI_EXCLUDE, SI_KIND
 from .f24x import add, dot3, mul, sqrt, sub
 from .jit import helper
 
 RAY_STACK = 4
 OFFSET_REL = 4.0 * 2.0 ** -16
 OFFSET_REL_F32 = 4.0 * 2.0 ** -24
-# stack row layout (float part): origin 0..2, direction 3..5, weight 6..8, path length 9
-S_O, S_D, S_W, S_T = 0, 3, 6, 9
-SF_COLS = 10
-# int part: depth, exclude, kind
-SI_DEPTH, SI_EXCLUDE, SI_KIND = 0, 1, 2
-SI_COLS = 3
 
 
 @helper

@@ -14,40 +14,11 @@ None bare, FX_ON rounded to f24 for the f24x variant).
 """
 from __future__ import annotations
 
-import numpy as np
+from rchal.spec.numformats import F24_MAX
+from ..abi import L_AMB, L_ATT_END, L_ATT_ON, L_ATT_START, L_ATT_W, L_COS_IN, L_COS_OUT, L_DIFF, \
+    L_DIR, L_FALLOFF, L_POS, L_SPEC, L_TYPE, M_EXP, M_LEVEL, M_SPEC, TYPE_DIRECTIONAL
 from .f24x import add, div, dot3, mul, pow_, sqrt, sub
 from .jit import helper
-
-# light record columns (decoded from LIGHT registers)
-L_POS, L_DIR, L_COS_IN, L_COS_OUT, L_FALLOFF = 0, 3, 6, 7, 8
-L_AMB, L_DIFF, L_SPEC = 9, 12, 15
-L_ATT_START, L_ATT_END, L_ATT_W = 18, 19, 20
-L_TYPE, L_ATT_ON = 23, 24
-LIGHT_COLS = 25
-TYPE_POINT, TYPE_DIRECTIONAL, TYPE_SPOT = 0, 1, 2
-
-# material record columns (decoded from MATERIAL registers)
-M_AMB, M_DIFF, M_SPEC, M_LEVEL, M_EXP, M_REFL, M_TRANS, M_RIDX = 0, 3, 6, 9, 10, 11, 12, 13
-MAT_COLS = 14
-F24_MAX = 3.6893206672442393e19
-
-
-@helper
-def shading_normal(info_n, beta, gamma, d, out):
-    """Interpolated unit normal facing the ray; returns True when it was flipped."""
-    b = max(beta, 0.0)
-    g = max(gamma, 0.0)
-    for i in range(3):
-        out[i] = info_n[i] + b * (info_n[3 + i] - info_n[i]) + g * (info_n[6 + i] - info_n[i])
-    n = np.sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2])
-    if n > 0:
-        for i in range(3):
-            out[i] /= n
-    if out[0] * d[0] + out[1] * d[1] + out[2] * d[2] > 0:
-        for i in range(3):
-            out[i] = -out[i]
-        return True
-    return False
 
 
 @helper

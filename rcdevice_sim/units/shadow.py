@@ -28,22 +28,21 @@ import numpy as np
 from .f24x import add, div, is_on, mul, pow_, sub
 from .jit import helper, kernel
 
-from .texture import SLOT_DIFFUSE, TT_ENABLE, bilinear
-from .traversal import C_NODES, C_TRIS, ERR_NONE, ERR_STACK, ERR_WATCHDOG, G_GROUPS, \
-    G_INFO_UV, G_LISTS, G_NODE_F, G_NODE_I, G_TRI, G_TRI_FLAGS, G_TRI_MAT, ULP5, box_interval, \
-    node_step, wald_test
-
-M_TRANS = 12
-FLAG_TRANSMITTANCE_SHADOW, FLAG_TEXTURE_ONLY, FLAG_TEXTURE_ALPHA_SHADOW = 1, 2, 4
-C_TEXTURE_SHADOW = 7
-"""Counter slot of REPORT.ray_count_4 (see pipeline.COUNTERS)."""
+from rchal.spec.registers import ERR_NONE, ERR_STACK, ERR_WATCHDOG
+from ..abi import C_NODES, C_RAY, C_TRIS, FLAG_TEXTURE_ALPHA_SHADOW, FLAG_TRANSMITTANCE_SHADOW, \
+    G_GROUPS, G_INFO_UV, G_LISTS, G_NODE_F, G_NODE_I, G_TRI, G_TRI_FLAGS, G_TRI_MAT, GB_ROOT, \
+    KIND_TEXTURE_SHADOW, M_TRANS, SH_MATERIALS, SH_TEX_DATA, SH_TEX_TABLE, SH_TRANSMIT, \
+    SLOT_DIFFUSE, TT_ENABLE
+from .texture import bilinear
+from .traversal import ULP5, box_interval, node_step, wald_test
 
 
 @helper
 def _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters, fx=None, tex=1):
     """Multiply ``tau`` by the factor of occluder ``p`` hit at barycentrics (b, gm)."""
     tri_mat, tri_flags, info_uv = geo[G_TRI_MAT], geo[G_TRI_FLAGS], geo[G_INFO_UV]
-    materials, transmit, tex_table, tex_data = shade[0], shade[2], shade[3], shade[4]
+    materials, transmit, tex_table, tex_data = shade[SH_MATERIALS], shade[SH_TRANSMIT], \
+        shade[SH_TEX_TABLE], shade[SH_TEX_DATA]
     ft = tau.dtype.type
     flags = tri_flags[p]
     mat = tri_mat[p]
@@ -55,7 +54,7 @@ def _occluder_factor(p, b, gm, geo, shade, color_shadow, tau, texel, counters, f
         v = add(add(info_uv[p, 1], mul(b, sub(info_uv[p, 3], info_uv[p, 1], fx), fx), fx),
                 mul(gm, sub(info_uv[p, 5], info_uv[p, 1], fx), fx), fx)
         bilinear(tex_data, tex_table[mat, SLOT_DIFFUSE], 0, u, v, texel, counters)
-        counters[C_TEXTURE_SHADOW] += 1
+        counters[C_RAY + KIND_TEXTURE_SHADOW] += 1
         alpha = texel[3]
         if alpha != 0:
             base = sub(ft(1.0), div(ft(alpha), ft(256.0), fx), fx)
@@ -99,7 +98,7 @@ def transmittance(o, d, inv_d, tmin, length, exclude, geo, shade, color_shadow, 
         t0, t1, hit = box_interval(o, inv_d, groups, g, tmin, length, fx)
         if not hit:
             continue
-        node = np.int64(groups[g, 6])
+        node = np.int64(groups[g, GB_ROOT])
         sp = 0
         while True:
             if length <= t0:

@@ -26,15 +26,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from ..abi import C_TEXELS, TT_LOGH, TT_LOGW, TT_MAXLEVEL, TT_MIPMAP, TT_MIRROR_U, TT_MIRROR_V, \
+    TT_OFF, TT_REPEAT_U, TT_REPEAT_V
 from .jit import helper, kernel
 
-SLOT_DIFFUSE, SLOT_NORMAL = 0, 1
-TT_ENABLE, TT_LOGW, TT_LOGH, TT_MAXLEVEL, TT_REPEAT_U, TT_REPEAT_V, TT_MIRROR_U, TT_MIRROR_V, \
-    TT_MIPMAP, TT_OFF = range(10)
-MAX_LEVELS = 8
-TT_COLS = TT_OFF + MAX_LEVELS
-C_TEXELS = 2
-"""Counter slot of SIMX.texel_fetches."""
 COORD_LIMIT = 2.0 ** 40
 
 

@@ -43,6 +43,8 @@ scene tuple: every array argument of a numba call is a dozen machine words to pa
 from __future__ import annotations
 
 import numpy as np
+from rchal.spec.registers import ERR_NONE, ERR_STACK, ERR_WATCHDOG
+from ..abi import C_NODES, C_TRIS, GB_MAX, GB_MIN, GB_ROOT, LEAF_AXIS, LEAF_PRIM, TRI_AXIS
 from .f24x import add, div, mul, sub
 from .jit import helper, kernel
 
@@ -59,22 +61,6 @@ BARY_CAP = 2.0 ** -7
 ULP5 = 5.0 * 2.0 ** -16
 """Five f24 ULPs, relative."""
 
-ERR_NONE, ERR_WATCHDOG, ERR_STACK = 0, 5, 6
-C_NODES, C_TRIS = 0, 1
-"""Counter slots this unit increments (see pipeline.COUNTERS)."""
-
-# the scene tuple the kernels take (scene.SceneArrays.kernel_tuple)
-G_GROUPS, G_NODE_F, G_NODE_I, G_LISTS, G_TRI, G_TRI_MAT, G_TRI_FLAGS, G_INFO_N, G_INFO_UV, \
-    G_INFO_LOD, G_LEAF_F, G_LEAF_I, G_NODES_F, G_NODES_I = range(14)
-"""groups (G, 7) float: min, max, root; node_f (M, 2) float: split or count in column 0;
-node_i: the same memory as integers, column 1 = index << 3 | axis (one cache line per node);
-lists int32; tri (P, 10) float: bd cd bnu bnv cnu cnv nd nu nv and the projection axis;
-leaf_f (L, 11) float: the tri record (columns 0..8) of list entry e, leaf_i the same memory
-as integers (int32 for float32, int64 for float64) with the axis in column 9 and the
-primitive index in column 10; nodes_f, nodes_i: node_f and node_i flattened (2M,)."""
-TRI_AXIS = 9
-LEAF_AXIS, LEAF_PRIM, LEAF_COLS = 9, 10, 11
-
 
 @helper
 def box_interval(o, inv_d, groups, g, tmin, tmax, fx=None):
@@ -83,8 +69,8 @@ def box_interval(o, inv_d, groups, g, tmin, tmax, fx=None):
     near = ft(-np.inf)
     far = ft(np.inf)
     for a in range(3):
-        t1 = mul(sub(groups[g, a], o[a], fx), inv_d[a], fx)
-        t2 = mul(sub(groups[g, 3 + a], o[a], fx), inv_d[a], fx)
+        t1 = mul(sub(groups[g, GB_MIN + a], o[a], fx), inv_d[a], fx)
+        t2 = mul(sub(groups[g, GB_MAX + a], o[a], fx), inv_d[a], fx)
         if t1 > t2:
             t1, t2 = t2, t1
         if t1 > near:
@@ -179,7 +165,7 @@ def closest_hit(ray, tmin, tmax, exclude, groups, node_f, node_i, leaf_f, leaf_i
     ``ray`` rows 0, 1, 2: origin, unit direction, reciprocal direction; ``node_f`` and
     ``node_i`` the node arrays of the scene tuple flattened (node n at 2n, 2n + 1: one
     index computation and no row-length load per step), the others those of the scene tuple
-    (G_* above); ``exclude`` the primitive the ray starts from
+    (abi.G_*); ``exclude`` the primitive the ray starts from
     (-1 for primary rays). Node steps and triangle tests are added to ``counters``.
     The node step is node_step's and the triangle test wald_test's, written out here.
     ``fx``, ``top`` and ``bary_err``: see the module docstring.
@@ -205,7 +191,7 @@ def closest_hit(ray, tmin, tmax, exclude, groups, node_f, node_i, leaf_f, leaf_i
         t0, t1, hit = box_interval(ray[0], ray[2], groups, g, tmin, best_t, fx)
         if not hit:
             continue
-        node = np.uint64(np.int64(groups[g, 6]))
+        node = np.uint64(np.int64(groups[g, GB_ROOT]))
         sp = np.uint64(0)
         while True:
             if best_prim >= 0 and best_t <= t0:

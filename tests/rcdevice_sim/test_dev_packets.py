@@ -18,11 +18,12 @@ import pytest
 import rcdevice_sim.device as device_module
 from rcddk.driver import DeviceError, Driver
 from rcddk.scene import TriangleSet
+from rcdevice_sim import abi as A
 from rcdevice_sim import pipeline as P
 from rcdevice_sim.units import packets as K
 from rcdevice_sim.units.raygen import primary_direction, reciprocal
-from rcdevice_sim.units.traversal import G_GROUPS, G_LEAF_F, G_LEAF_I, G_NODES_F, G_NODES_I, \
-    STACK, closest_hit
+from rcdevice_sim.abi import G_GROUPS, G_LEAF_F, G_LEAF_I, G_NODES_F, G_NODES_I
+from rcdevice_sim.units.traversal import STACK, closest_hit
 
 from devsim_helpers import camera, device_hal
 
@@ -64,15 +65,15 @@ def run_both(args):
     """(packet results, their counters, fallbacks), (closest_hit results, its counters)."""
     cam, fp, ip, geo, _shade, _fb, _tc, fx, _tex = args
     ft = cam.dtype
-    top = ip[P.IP_UNITS] & 1
-    tmin, tmax, watchdog, bary = fp[P.FP_TMIN], ft.type(P.T_MAX), ip[P.IP_WATCHDOG], fp[P.FP_BARY_ERR]
+    top = ip[A.IP_UNITS] & 1
+    tmin, tmax, watchdog, bary = fp[A.FP_TMIN], ft.type(P.T_MAX), ip[A.IP_WATCHDOG], fp[A.FP_BARY_ERR]
     scene = (geo[G_GROUPS], geo[G_NODES_F], geo[G_NODES_I], geo[G_LEAF_F], geo[G_LEAF_I])
     stk = (np.empty(STACK + 1, np.int64), np.empty(STACK + 1, ft), np.empty(STACK + 1, ft))
-    ray = np.zeros((P.N_V, 3), ft)
+    ray = np.zeros((A.N_V, 3), ft)
     pk_res = {}
     ref_res = {}
-    pk_cnt = np.zeros(P.N_COUNTERS, np.int64)
-    ref_cnt = np.zeros(P.N_COUNTERS, np.int64)
+    pk_cnt = np.zeros(A.N_COUNTERS, np.int64)
+    ref_cnt = np.zeros(A.N_COUNTERS, np.int64)
     alone = 0
     for ty in range((H + K.TILE - 1) // K.TILE):
         for tx in range((W + K.TILE - 1) // K.TILE):
@@ -104,7 +105,7 @@ def run_both(args):
 def assert_same(pk_res, pk_cnt, ref_res, ref_cnt):
     bad = [(xy, pk_res[xy], ref_res[xy]) for xy in ref_res if pk_res[xy] != ref_res[xy]]
     assert not bad, f"{len(bad)} of {len(ref_res)} pixels differ, e.g. {bad[:3]}"
-    assert pk_cnt[P.C_NODES] == ref_cnt[P.C_NODES] and pk_cnt[P.C_TRIS] == ref_cnt[P.C_TRIS]
+    assert pk_cnt[A.C_NODES] == ref_cnt[A.C_NODES] and pk_cnt[A.C_TRIS] == ref_cnt[A.C_TRIS]
 
 
 @pytest.mark.parametrize("precision,seed", [("f24", s) for s in range(4)] + [("f64", s) for s in range(4)]
@@ -116,7 +117,7 @@ def test_packets_find_the_hits_of_the_single_ray_walk(monkeypatch, precision, se
     hits = sum(r[0] >= 0 for r in ref_res.values())
     assert hits > len(ref_res) // 4, "the scene must cover the view"
     assert_same(pk_res, pk_cnt, ref_res, ref_cnt)
-    assert pk_cnt[P.C_NODES] > 0
+    assert pk_cnt[A.C_NODES] > 0
 
 
 def test_an_eye_on_a_split_plane_falls_back_and_finds_the_same_hits(monkeypatch):
@@ -153,6 +154,6 @@ def test_static_and_dynamic_groups(monkeypatch):
     rng = np.random.default_rng(11)
     dyn = TriangleSet(soup(rng, n=60, spread=1.0, size=0.3) + np.float32([0.5, 0.0, 1.0]))
     args = frame_arrays(monkeypatch, soup(rng), (0.1, 0.4, 4.0), dynamic=dyn)
-    assert args[2][P.IP_UNITS] & 1 and args[3][G_GROUPS].shape[0] >= 2, "a top level with two groups"
+    assert args[2][A.IP_UNITS] & 1 and args[3][G_GROUPS].shape[0] >= 2, "a top level with two groups"
     pk_res, pk_cnt, alone, ref_res, ref_cnt = run_both(args)
     assert_same(pk_res, pk_cnt, ref_res, ref_cnt)

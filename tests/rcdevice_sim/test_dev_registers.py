@@ -10,7 +10,7 @@ import pytest
 
 from rchal.spec.registers import (AST, CONFIG, CONTROL, INFO, MAGIC, OPTION, REPORT, SIMX,
                                   SIMX_ID)
-from rcdevice_sim.device import U32_MAX, _sat
+from rcdevice_sim.counters import U32_MAX, saturate as _sat
 
 from devsim_helpers import device_hal
 

@@ -14,7 +14,8 @@ from rchal.spec.records import mip_level_offset, texel_index
 from rchal.spec.registers import TEXWORD_FIELDS
 from rcdevice_sim.memory import DeviceMemory
 from rcdevice_sim.texcache import TextureCache
-from rcdevice_sim.units.texture import SLOT_DIFFUSE, TT_MAXLEVEL, bilinear, nearest, select_level
+from rcdevice_sim.abi import SLOT_DIFFUSE, TT_MAXLEVEL
+from rcdevice_sim.units.texture import bilinear, nearest, select_level
 
 RNG = np.random.default_rng(7)
 TEX_BASE = 0x40000

@@ -13,9 +13,9 @@ import pytest
 from rcddk.encode import camera_option_values, pixel_geometry, wald_coefficients
 from rcdevice_sim.units.raygen import primary_direction
 from rcdevice_sim.units.secondary import offset_origin, reflect, refract
-from rcdevice_sim.units.shading import (L_ATT_END, L_ATT_ON, L_ATT_START, L_ATT_W, L_COS_IN,
-                                        L_COS_OUT, L_DIR, L_FALLOFF, L_TYPE, LIGHT_COLS,
-                                        TYPE_SPOT, distance_attenuation, spot_factor)
+from rcdevice_sim.abi import (L_ATT_END, L_ATT_ON, L_ATT_START, L_ATT_W, L_COS_IN, L_COS_OUT,
+                              L_DIR, L_FALLOFF, L_TYPE, LIGHT_COLS, TYPE_SPOT)
+from rcdevice_sim.units.shading import distance_attenuation, spot_factor
 from rcdevice_sim.units.traversal import wald_test
 
 from devsim_helpers import camera

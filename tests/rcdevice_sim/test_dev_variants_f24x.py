@@ -14,8 +14,8 @@ import re
 import numpy as np
 from numba import njit
 
-from rchal.spec.numformats import f24_decode_array, f24_encode_array, f24_quantize_array
-from rcdevice_sim.units.f24x import (F24_MAX, FX_ON, add, div, dot3, guard_add64, is_on, mad, mul,
+from rchal.spec.numformats import F24_MAX, f24_decode_array, f24_encode_array, f24_quantize_array
+from rcdevice_sim.units.f24x import (FX_ON, add, div, dot3, guard_add64, is_on, mad, mul,
                                      pow_, q, q32, q64, sqrt, sub)
 
 rng = np.random.default_rng(24)
