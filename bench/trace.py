@@ -17,13 +17,7 @@ best of several frames (the box may be shared: the load average is printed with 
 
     NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.trace [--quick]
 
-Measured (2 shared vCPUs, load 0.5-1.0), with the primary rays in packets (units/packets,
-since dec1aab; fad7cbb for the figures here): device f24 21.6-22.4 ms per frame over four
-runs (17.1-17.8 Mrays/s, ratio to Embree in 2 processes 0.64-0.68, to one Embree thread
-1.21-1.35); one thread of the frame 41.5 ms (66 ms before the packets); 4 shadowed lights
-5.0 Mpixels/s, 8.6 Mrays/s; cold first frame f24 28-34 s, f64 27-33 s over three runs (the
-packet kernel added 5-8 s each), cached 0.04 s. Before the packets: 29-44 ms, ratio
-0.40-0.51 (90-120 ms and 0.14-0.24 before the perf commits from 3a242fa on).
+The figures, dated, with the load they were taken under: docs/performance.md.
 """
 from __future__ import annotations
 

@@ -15,9 +15,8 @@ Choices: the screen is cut into 16x16 tiles processed in parallel (prange, hande
 TILE_CHUNK at a time, the GIL released); each tile keeps its own counters and scratch
 arrays, so the parallel loop shares nothing but the framebuffer; one kernel call per tile
 (trace_tile) first traces the tile's primary rays in packets of 4 x 4 (units/packets: the
-hits, counts and errors of closest_hit ray by ray, found with one node visit per packet;
-measured 1.6x faster per frame on bench/trace.py's sphere), then runs the per-pixel state
-machine, where a secondary ray that misses every group box (the test closest_hit starts
+hits, counts and errors of closest_hit ray by ray, found with one node visit per packet:
+the coherent rays share their loads), then runs the per-pixel state machine, where a secondary ray that misses every group box (the test closest_hit starts
 with) is a miss without the traversal call. (1 - max S) is clamped at 0 so that a strong
 highlight cannot make the transmitted weight negative. A pixel traces at most MAX_RAYS rays
 (the stack and the depth limit already bound it; this is a belt). The first error of a tile
@@ -29,11 +28,11 @@ Units (SIMX.units_used, DESIGN 6): ip[IP_UNITS] holds the SIMX_UNITS bits of the
 frame uses, chosen by the device from its registers and memory; a unit whose bit is clear
 is skipped (no shadow ray, no secondary-ray colours or children, only group 0 of the top
 level), and the texture unit is moreover compiled out: ``tex`` is a compile-time switch
-like ``fx`` (None: no texture unit in the kernel, 1: texture unit). Measured on the guide's
-simple examples at 800x480 (docs/precision.md): the texture unit's code alone costs 10-20%
-of a frame that never fetches a texel, the other units' skipped code is within the noise,
-so only the texture unit pays for the extra compiled kernel (about 15 s of a cold start
-each). The image is the same with every unit on (SIMX.force_full, abi.ALL_UNITS, tex=1).
+like ``fx`` (None: no texture unit in the kernel, 1: texture unit). Only the texture unit
+is compiled out because only its code, left in, slows a frame that never fetches a texel
+more than the noise, and every compiled kernel adds to a cold start (the figures:
+docs/performance.md). The image is the same with every unit on (SIMX.force_full,
+abi.ALL_UNITS, tex=1). The layouts of the arrays and tuples the kernels take are abi.py's.
 """
 from __future__ import annotations
 
@@ -89,8 +88,8 @@ def shade_hit(prim, t, beta, gamma, w, depth, path, kind, cam, fp, ip, geo, shad
     """Shade one hit into v[V_COL]; prepare its children.
 
     Inlined into trace_tile (its only caller): as a call, its two scene tuples and a dozen
-    arrays were some 200 machine words to pass per hit (measured: 9% of a primary-ray
-    frame, 6% with four shadowed lights; the cold compile is the same).
+    arrays are some 200 machine words to pass per hit, a measurable share of a frame
+    (docs/performance.md), and the cold compile is the same either way.
 
     Returns (has reflection child, has refraction child, refraction child's kind, error).
     The children are in rows V_RO/V_RD/V_RW and V_TO/V_TD/V_TW.
@@ -315,7 +314,7 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
                 o[c] = cam[CAM_EYE + c]
                 d[c] = res_f[k, 3 + c]
             # typed int64 from the start: a literal first value (Literal[int](0)) would make
-            # numba compile closest_hit and shade_hit once more for it (~20 s of a cold start)
+            # numba compile closest_hit and shade_hit once more for it (a cold start's bulk)
             depth = np.int64(0)
             path = ft(0.0)
             exclude = np.int64(-1)

@@ -2,16 +2,16 @@
 
 ``kernel``: a per-ray function compiled on its own (cache=True) without numba's reference
 counting (``_nrt=False``): such functions allocate nothing, they only read and write the
-arrays they are given, and without it every call paid an atomic incref/decref per array
-argument (measured: 270 ns -> 20 ns per traversal call of a ray that misses).
+arrays they are given, and with reference counting every call pays an atomic incref/decref
+per array argument, many times the cost of a traversal call of a ray that misses.
 ``helper``: a small function. On the per-ray path (the modules in ``INLINED``: ray
 generation, traversal, hit point, secondary rays, framebuffer, the pipeline's own) it is
 inlined into its caller at numba IR level; elsewhere (shading, textures, shadow factors:
 once per hit and light) it is compiled once per signature, without reference counting, and
 called: numba-level inlining re-types a helper at every call site, which made shade_hit
-the bulk of a cold start. Measured on a 2000-triangle scene, first f24 frame: 33 s with
-every helper inlined, 24 s with none, 26 s with this split; none inlined costs 12% on
-primary rays and 13% with shadows, the split is within the noise (3%) of all inlined.
+the bulk of a cold start. The split keeps the speed of inlining everything (within the
+noise) at close to the cold start of inlining nothing; the measurements are in
+docs/performance.md.
 Only ``pipeline.render_tiles`` allocates (per-tile scratch arrays) and keeps the runtime.
 """
 from numba import njit

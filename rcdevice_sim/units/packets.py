@@ -24,15 +24,13 @@ Speed: the lane loops compute both sides of every decision and select (no branch
 with each lane's state in one flat array at constant offsets (row * LANES + lane). The rows
 that depend on an axis are reached through one call per axis value with the axis a literal
 constant (numba compiles a version per value; LLVM cannot vectorise loads at a run-time row
-against stores to the fixed rows, and an np.int64 axis, one version, made the pass 3x
-slower). So LLVM turns most lane loops into SIMD operations, and a node or
-a triangle record is read once per packet. The operations and their order are
-closest_hit's, and IEEE arithmetic is the same in a SIMD lane, so the hits are identical.
-Measured on bench/trace.py's sphere (one thread, the primary rays of every tile): 4 x 2
-lanes 39 ms, 4 x 4 32 ms, 8 x 4 32 ms; run-time row offsets instead of the per-axis calls
-120 ms; numba's SLP vectoriser on top of its loop vectoriser (NUMBA_SLP_VECTORIZE=1) no
-gain; the helpers inlined at numba IR level (jit.INLINED) 3% faster and 11 s more of a cold
-start, so they are called.
+against stores to the fixed rows, so an np.int64 axis, one version, is several times
+slower). So LLVM turns most lane loops into SIMD operations, and a node or a triangle
+record is read once per packet. The operations and their order are closest_hit's, and IEEE
+arithmetic is the same in a SIMD lane, so the hits are identical. 4 x 4 lanes: fewer are
+slower, more are no faster; the helpers are called, not inlined at numba IR level
+(jit.INLINED): inlining gains little and costs a cold start much (the figures of these
+choices: docs/performance.md).
 """
 from __future__ import annotations
 
