@@ -35,7 +35,7 @@ def test_decoded_values_are_the_drivers_float32_values():
     v = F32Decoder(dev.mem).decode(dev.regs, 3, np.array([0, 2]))
     coef, _ = wald_coefficients(TRI)
     assert np.array_equal(v.tri[0], coef[0].astype(np.float32))
-    assert v.camera[0] == np.float32(0.1) and v.camera[2] == np.float32(3.3)
+    assert v.frame["eye_x"] == np.float32(0.1) and v.frame["eye_z"] == np.float32(3.3)
     assert v.frame["min_dist"] == 2.0 ** -15
     assert v.lights[0, 12] == np.float32(0.9) and v.materials[0, 0] == np.float32(0.1)
     f24_groups = dev.decoder.decode(dev.regs).groups
