@@ -5,12 +5,13 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 ORACLE_STAMP := $(VENV)/.oracle-deps
+LINT_STAMP := $(VENV)/.lint-deps
 # numba's cache notices a change to the file of a jitted function but not to the files of
 # the functions it calls, so the cache folder is keyed by a hash of every jitted source.
 JIT_HASH := $(shell cat rcdevice_sim/*.py rcdevice_sim/units/*.py rcddk/kdtree.py 2>/dev/null | cksum | cut -d" " -f1)
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache/$(JIT_HASH)
 
-.PHONY: demo test venv oracle-deps golden golden-streams clean
+.PHONY: demo test lint venv oracle-deps golden golden-streams clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -32,6 +33,15 @@ demo: $(STAMP)
 
 test: $(STAMP) $(ORACLE_STAMP)
 	$(PY) -m pytest
+
+# ruff over the repository, mypy over the host-side packages (settings in pyproject.toml).
+$(LINT_STAMP): pyproject.toml | $(STAMP)
+	$(PY) -m pip install -q -e '.[lint]'
+	touch $(LINT_STAMP)
+
+lint: $(LINT_STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m mypy
 
 # Regenerate the golden images of tests/golden/ (look at them before committing).
 golden: $(STAMP)
