@@ -4,8 +4,9 @@ The vendor samples load ``sphere.h`` / ``earth.h`` (a 16-stack, 32-slice UV sphe
 2880 vertices, poles on the x axis) and BMP files from ``./scenedata``. Nothing is
 downloaded here: the meshes are generated with the same stacks, slices, vertex order,
 texture coordinates and angle-weighted smooth normals as the guide's data (the test
-compares them with ``shared/scenedata/guide_*.npz``), and the textures are procedural
-images whose orientation can be seen in a render:
+compares them with the team's ``../shared/scenedata/guide_*.npz`` where that folder sits
+beside the checkout), and the textures are procedural images whose orientation can be
+seen in a render:
 
 * ``checker_f``: a two-colour checker with a large asymmetric "F" (mirror images and upside
   down uploads show at once);

@@ -1,4 +1,8 @@
-"""docs/registers.md is the generator's output, and the RC_* values match the fact sheet."""
+"""docs/registers.md is the generator's output, and the RC_* values match the fact sheet.
+
+The fact sheet is the team's CONSTANTS.md beside the checkout (``../shared/spec/``); a
+user's clone has none, and the comparison is skipped there (docs/factsheets.md).
+"""
 import pathlib
 import re
 
@@ -16,9 +20,10 @@ def test_registers_doc_is_current():
         "docs/registers.md is stale: run python -m rchal.spec --markdown > docs/registers.md"
 
 
+@pytest.mark.skipif(not CONSTANTS_MD.is_file(),
+                    reason=f"no fact sheet at {CONSTANTS_MD}: the team's fact sheets sit beside a "
+                           f"team checkout, a user's clone has none (docs/factsheets.md)")
 def test_constants_match_fact_sheet():
-    if not CONSTANTS_MD.exists():
-        pytest.fail(f"fact sheet not found at {CONSTANTS_MD} (shared/ must sit beside the checkout)")
     import rcapi.constants as c
     rows = re.findall(r"^\|\s*(RC_[A-Z0-9_]+)(?:\s*\(dup\))?\s*\|\s*(0x[0-9A-Fa-f]+|\d+)\s*\|",
                       CONSTANTS_MD.read_text(), re.M)
