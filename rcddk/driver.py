@@ -6,13 +6,12 @@ register blocks with CONTROL last, which starts the frame; the driver polls CONT
 a timeout and reads framebuffer_0 back. Static geometry is encoded and uploaded once; the
 dynamic part every frame, placed after it (HARDWARE.md 4.7).
 
-Precision variants (DESIGN.md 6, docs/precision.md): ``set_precision`` writes SIMX.variant on
-the device model. For the f32 and f64 variants the driver also writes the f32 extension
-records (float32 triangles, primitive infos, group boxes and the frame / light / material
-state block, rchal.spec.records ``*_F32``) next to the f24 ones and points SIMX at them; it
-keeps the triangles of the static scene, so a switch of variant re-sends what the new variant
-reads without the application uploading its scene again. A real board (SIMX.id absent) only
-ever gets f24 records and only the f24 variant.
+This module is what a real board receives. The device model's extensions (the SIMX block:
+precision variants, force_full, error codes, and the f32 records of the variants f32 and
+f64) are in ``rcddk.simx``; the driver reaches them through ``self.simx``, which is None for a
+board, so a board only ever gets f24 records and only the f24 variant. The driver keeps the
+triangles of the static scene, so a switch of variant re-sends what the new variant reads
+without the application uploading its scene again.
 """
 from __future__ import annotations
 
@@ -23,29 +22,23 @@ import numpy as np
 
 from rchal.hal import Hal
 from rchal.provenance import labelled
-from rchal.spec.records import (F32_STATE_BYTES, FRAMEBUFFER_PACKING, GROUP_BOX, MATERIAL_COUNT,
-                                PRIMITIVE_INFO_F32, TRIANGLE_F32)
-from rchal.spec.registers import AST, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION, REPORT, SIMX, \
-    SIMX_ERRORS, SIMX_ID, VARIANTS
-from .encode import (f24_box_words, f32_state_block, frame_values, group_records_f32, light_block,
-                     material_block, option_words, pixel_geometry, primitive_info_records,
-                     primitive_info_records_f32, transmit_records, triangle_records,
-                     triangle_records_f32)
+from rchal.spec.records import FRAMEBUFFER_PACKING, GROUP_BOX, MATERIAL_COUNT
+from rchal.spec.registers import AST, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION, REPORT, VARIANTS
+
+from .encode import (f24_box_words, frame_values, light_block, material_block, option_words,
+                     pixel_geometry, primitive_info_records, transmit_records, triangle_records)
 from .heap import DeviceHeap
+from .kdtree import KdTree, build_kdtree
 from .regions import Region
 from .scene import DEFAULT_LIGHT, Camera, Light, Material, Options, TriangleSet
-from .kdtree import KdTree, build_kdtree
+from .simx import F32_VARIANTS, DeviceError, GroupBoxes, Simx
+
+__all__ = ["DeviceError", "Driver", "FrameTimes", "FRAME_TIMEOUT", "MAX_RESOLUTION"]
 
 FRAME_TIMEOUT = 30.0
 MAX_RESOLUTION = 2048
 MIN_DIST = 0x300000  # AST.min_dist as the vendor DDK writes it (2^-15)
 MIN_DIST_VALUE = 2.0 ** -15
-F32_VARIANTS = ("f32", "f64")
-"""Variants that read the f32 extension records."""
-
-
-class DeviceError(RuntimeError):
-    """The device finished a frame with an error code in the SIMX block."""
 
 
 def _round_up(x: int, m: int) -> int:
@@ -62,14 +55,7 @@ class _Encoded:
     prim_start: int
     node_start: int
     list_start: int
-    tris: TriangleSet | None = None
-    f32: tuple[np.ndarray, np.ndarray] | None = None
-
-    def f32_records(self) -> tuple[np.ndarray, np.ndarray]:
-        """(triangle_f32, primitive_info_f32) records, encoded on first use and kept."""
-        if self.f32 is None:
-            self.f32 = (triangle_records_f32(self.tris), primitive_info_records_f32(self.tris))
-        return self.f32
+    tris: TriangleSet
 
 
 @dataclass
@@ -99,29 +85,30 @@ class Driver:
         self.static_uploads = 0
         self.times = FrameTimes()
         self.static_build_time = 0.0
-        self.is_model = self.hal.read32(SIMX.offset()) == SIMX_ID
-        self._fb: tuple[int, int] | None = None
-        self.set_resolution(width, height)
+        self.simx = Simx.detect(hal, self.heap)
+        _check_resolution(width, height)
+        self._fb_addr = self._set_surface(width, height)
         self._init_registers()
-        self.f32_regions: dict[str, Region] | None = None
         self._static_gen = 0
-        self._f32_static_gen = -1
-        self.precision = self._device_precision()
+        self.precision = self.simx.variant() if self.simx is not None else "f24"
         wanted = precision or getattr(hal.transport, "precision", None)
         if wanted:
             self.set_precision(wanted)
 
-    # precision variants (DESIGN 6)
-    def _device_precision(self) -> str:
-        if not self.is_model:
-            return "f24"
-        code = int(self.hal.read_field(SIMX, "variant"))
-        return VARIANTS[code] if code < len(VARIANTS) else "f24"
+    # precision variants (DESIGN 6): the device model's, through rcddk.simx
+    @property
+    def is_model(self) -> bool:
+        """True when the device is the software model (it answers SIMX.id)."""
+        return self.simx is not None
 
     @property
     def uses_f32(self) -> bool:
         """True when the device reads the f32 extension records (model, variant f32 or f64)."""
-        return self.is_model and self.precision in F32_VARIANTS
+        return self.simx is not None and self.precision in F32_VARIANTS
+
+    def _f32_simx(self) -> Simx | None:
+        """The extensions when the device reads the f32 records (variant f32 or f64), else None."""
+        return self.simx if self.uses_f32 else None
 
     @labelled
     def set_precision(self, name: str) -> None:
@@ -133,43 +120,37 @@ class Driver:
         """
         if name not in VARIANTS:
             raise ValueError(f"precision {name!r}: expected one of {', '.join(VARIANTS)}")
-        if not self.is_model:
+        if self.simx is None:
             if name != "f24":
                 raise ValueError(f"precision {name!r}: the device is a real board (SIMX.id does not "
                                  f"answer), which only takes f24 records; precision variants are "
                                  f"a feature of the device model")
             self.precision = name
             return
-        f = SIMX.field("variant")
-        addr = SIMX.addr("variant")
-        word = self.hal.read32(addr)
-        self.hal.write32(addr, (word & ~f.mask) | (VARIANTS.index(name) << f.lsb))
+        self.simx.set_variant(name)
         self.precision = name
-        if self.uses_f32 and self._static is not None and self._f32_static_gen != self._static_gen:
+        if self.uses_f32 and self._static is not None:
             self._place([self._static], 0)
-            self._write_f32_encoded(self._static)
-            self._f32_static_gen = self._static_gen
+            self.simx.write_f32_static(self._static.tris, self._static_gen)
 
     def set_force_full(self, on: bool) -> None:
         """SIMX.force_full (model only): the device runs its full pipeline on every frame."""
-        if not self.is_model:
+        if self.simx is None:
             raise ValueError("force_full is a device-model register (SIMX); this is a real board")
-        f = SIMX.field("force_full")
-        addr = SIMX.addr("force_full")
-        word = self.hal.read32(addr)
-        self.hal.write32(addr, (word & ~f.mask) | (int(bool(on)) << f.lsb))
+        self.simx.set_force_full(on)
 
     # configuration
     def set_resolution(self, width: int, height: int) -> None:
         """Render size; any 1..2048 is accepted, the device surface is padded to 8."""
-        if not (1 <= width <= MAX_RESOLUTION and 1 <= height <= MAX_RESOLUTION):
-            raise ValueError(f"resolution {width}x{height}: expected 1..{MAX_RESOLUTION} each")
+        _check_resolution(width, height)
+        self.heap.release(self._fb_addr)
+        self._fb_addr = self._set_surface(width, height)
+
+    def _set_surface(self, width: int, height: int) -> int:
+        """Size and padded surface; returns the address of a new framebuffer for it."""
         self.width, self.height = int(width), int(height)
         self.surface = (_round_up(self.width, 8), _round_up(self.height, 8))
-        nbytes = 4 * self.surface[0] * self.surface[1]
-        if self._fb is not None:
-            self.heap.release(self._fb[0])
-        self._fb = (self.heap.alloc(nbytes, 0x2000), nbytes)
+        return self.heap.alloc(4 * self.surface[0] * self.surface[1], 0x2000)
 
     @labelled
     def set_material(self, name: int, material: Material) -> None:
@@ -196,7 +177,7 @@ class Driver:
                                 tris)
         self._static_gen += 1
         self.static_build_time = time.perf_counter() - t0
-        self._upload_static()
+        self._upload_static(self._static)
 
     def _encode_dynamic(self, tris: TriangleSet) -> _Encoded:
         s = self._static
@@ -222,42 +203,9 @@ class Driver:
         self.regions["primitive"].ensure(32 * (prims + n_groups + 1))
         self.regions["primitive_info"].ensure(64 * (prims + n_groups + 1))
         self.regions["transmit"].ensure(8 * MATERIAL_COUNT)
-        if self.uses_f32:
-            if self.f32_regions is None:
-                self.f32_regions = {name: Region(name, self.hal, self.heap) for name in
-                                    ("primitive_f32", "primitive_info_f32", "state_f32")}
-            r = self.f32_regions
-            r["primitive_f32"].ensure(TRIANGLE_F32.size * (prims + n_groups + 1))
-            r["primitive_info_f32"].ensure(PRIMITIVE_INFO_F32.size * (prims + n_groups + 1))
-            r["state_f32"].ensure(F32_STATE_BYTES)
-
-    @labelled
-    def _write_f32_encoded(self, e: _Encoded) -> None:
-        prims, infos = e.f32_records()
-        self.f32_regions["primitive_f32"].write(TRIANGLE_F32.size * e.prim_start, prims)
-        self.f32_regions["primitive_info_f32"].write(PRIMITIVE_INFO_F32.size * e.prim_start, infos)
-
-    @labelled
-    def _write_f32_frame(self, first: _Encoded | None, g0: int | None, s: _Encoded | None,
-                         dyn: _Encoded | None) -> None:
-        """The f32 state block, the group boxes' f32 slots and the SIMX pointers to them."""
-        r = self.f32_regions
-        if g0 is not None:
-            recs = group_records_f32(np.array([s.tree.box_min, dyn.tree.box_min]),
-                                     np.array([s.tree.box_max, dyn.tree.box_max]),
-                                     np.array([s.node_start, dyn.node_start]))
-            r["primitive_f32"].write(TRIANGLE_F32.size * g0, recs)
-        lo = first.tree.box_min if first is not None else np.zeros(3)
-        hi = first.tree.box_max if first is not None else np.zeros(3)
-        frame = frame_values(self.camera, self.options, self.width, self.height, lo, hi,
-                             MIN_DIST_VALUE)
-        r["state_f32"].write(0, f32_state_block(frame, self.lights or [DEFAULT_LIGHT], self.materials))
-        names = ("f32_enable", "f32_primitive", "f32_primitive_info", "f32_state")
-        assert [SIMX.field(n).word for n in names] == list(range(SIMX.field(names[0]).word,
-                                                                 SIMX.field(names[0]).word + 4))
-        self.hal.write_words(SIMX.addr(names[0]), np.array(
-            [1, r["primitive_f32"].addr, r["primitive_info_f32"].addr, r["state_f32"].addr],
-            dtype=np.uint32))
+        f32 = self._f32_simx()
+        if f32 is not None:
+            f32.place_f32(prims + n_groups + 1)
 
     @labelled
     def _write_encoded(self, e: _Encoded) -> None:
@@ -267,13 +215,12 @@ class Driver:
         r["primitive"].write(32 * e.prim_start, e.prims)
         r["primitive_info"].write(64 * e.prim_start, e.infos)
 
-    def _upload_static(self) -> None:
-        t0 = time.perf_counter()
-        self._place([self._static], 0)
-        self._write_encoded(self._static)
-        if self.uses_f32:
-            self._write_f32_encoded(self._static)
-            self._f32_static_gen = self._static_gen
+    def _upload_static(self, static: _Encoded) -> None:
+        self._place([static], 0)
+        self._write_encoded(static)
+        f32 = self._f32_simx()
+        if f32 is not None:
+            f32.write_f32_static(static.tris, self._static_gen)
         self.static_uploads += 1
 
     # the frame
@@ -284,32 +231,34 @@ class Driver:
         t0 = time.perf_counter()
         dyn = self._encode_dynamic(dynamic) if dynamic is not None and len(dynamic) else None
         s = self._static
-        groups = None
-        if s is not None and dyn is not None:
-            e = dyn.prim_start + len(dyn.prims)
-            g0 = e if e % 2 == 0 else e + 1
-            groups = (g0, _group_records(s, dyn))
+        groups = _group_boxes(s, dyn) if s is not None and dyn is not None else None
+        first = s if s is not None else dyn
         times.build = time.perf_counter() - t0
         t1 = time.perf_counter()
         self._place([e for e in (s, dyn) if e is not None], 2 if groups is not None else 0)
         if dyn is not None:
             self._write_encoded(dyn)
         if groups is not None:
-            g0, recs = groups
-            self.regions["primitive"].write(32 * g0, recs)
+            g0 = groups[0]
+            self.regions["primitive"].write(32 * g0, _group_records(groups))
             self.regions["list"].write(0, np.array([g0, g0 + 1], dtype=np.uint32))
         self.regions["transmit"].write(0, transmit_records(self.materials))
-        self._write_registers(s, dyn, groups)
-        if self.uses_f32:
+        self._write_registers(first, groups is not None)
+        f32 = self._f32_simx()
+        if f32 is not None:
             if dyn is not None:
-                self._write_f32_encoded(dyn)
-            self._write_f32_frame(s if s is not None else dyn, groups[0] if groups else None, s, dyn)
+                f32.write_f32_triangles(dyn.tris, dyn.prim_start)
+            lo, hi = _tree_box(first)
+            frame = frame_values(self.camera, self.options, self.width, self.height, lo, hi,
+                                 MIN_DIST_VALUE)
+            f32.write_f32_frame(frame, self.lights or [DEFAULT_LIGHT], self.materials, groups)
         times.upload = time.perf_counter() - t1
         t2 = time.perf_counter()
         self.hal.write_block(CONTROL, self._control_words())
         self.hal.wait_for(CONTROL, "end", 1, timeout)
         times.render = time.perf_counter() - t2
-        self._check_error()
+        if self.simx is not None:
+            self.simx.check_error()
         t3 = time.perf_counter()
         img = self.read_framebuffer()
         times.readback = time.perf_counter() - t3
@@ -317,24 +266,28 @@ class Driver:
         return img
 
     @labelled
-    def _write_registers(self, s, dyn, groups) -> None:
+    def _write_registers(self, first: _Encoded | None, grouped: bool) -> None:
+        """OPTION, LIGHT, AST (the first tree, or both through the group boxes) and CONFIG."""
         lights = self.lights or [DEFAULT_LIGHT]
         self.hal.write_block(OPTION, option_words(self.camera, self.options, len(lights)))
         for i, light in enumerate(lights[:LIGHT.count]):
             self.hal.write_block(LIGHT, light_block(light), i)
-        first = s if s is not None else dyn
-        if first is None:
-            ast = _ast_words(1, 0, np.zeros(3), np.zeros(3))
-        else:
-            root = first.node_start
-            ast = _ast_words(2 if groups is not None else 1, root, first.tree.box_min, first.tree.box_max)
-        self.hal.write_block(AST, ast)
-        cfg = {k: self.regions[k].addr for k in ("node", "primitive", "list", "transmit", "primitive_info")}
-        cfg.update(texture=0, framebuffer_0=self._fb[0], framebuffer_1=self._fb[0])
+        lo, hi = _tree_box(first)
+        root = first.node_start if first is not None else 0
+        self.hal.write_block(AST, _ast_words(2 if grouped else 1, root, lo, hi))
+        cfg: dict[str, int] = {k: self._region_addr(k)
+                               for k in ("node", "primitive", "list", "transmit", "primitive_info")}
+        cfg.update(texture=0, framebuffer_0=self._fb_addr, framebuffer_1=self._fb_addr)
         self.hal.write_block(CONFIG, cfg)
         if first is None:
             # nothing to trace: an empty leaf so that the device walks a valid tree
             self.regions["node"].write(0, build_kdtree(np.zeros((0, 3, 3), np.float32)).nodes)
+
+    def _region_addr(self, name: str) -> int:
+        addr = self.regions[name].addr
+        if addr is None:
+            raise RuntimeError(f"region {name} has no device memory yet (the frame places it first)")
+        return addr
 
     def _control_words(self) -> np.ndarray:
         vals = pixel_geometry(self.camera, self.width, self.height)
@@ -344,21 +297,11 @@ class Driver:
                     chip_mask=0xE, start=1, cache_clear=1)
         return CONTROL.pack(vals)
 
-    def _check_error(self) -> None:
-        if not self.is_model:
-            return
-        code = int(self.hal.read_field(SIMX, "error_code"))
-        if code:
-            addr = int(self.hal.read_field(SIMX, "error_address"))
-            self.hal.write32(SIMX.addr("error_code"), 0xFF)
-            raise DeviceError(f"device reported error {code} ({SIMX_ERRORS.get(code, '?')}) "
-                              f"at {addr:#x}")
-
     @labelled
     def read_framebuffer(self) -> np.ndarray:
         """framebuffer_0 decoded to (height, width, 3) uint8, cropped to the resolution."""
         sw, sh = self.surface
-        raw = self.hal.read_mem(self._fb[0], 4 * sw * sh).view(np.uint32).reshape(sh, sw)
+        raw = self.hal.read_mem(self._fb_addr, 4 * sw * sh).view(np.uint32).reshape(sh, sw)
         raw = raw[:self.height, :self.width]
         mode = int(self.hal.read_field(OPTION, "rgba_mode"))
         shifts = FRAMEBUFFER_PACKING[mode]
@@ -368,9 +311,19 @@ class Driver:
     def report(self) -> dict[str, int]:
         """REPORT and (on the model) SIMX counters of the last frame."""
         out = {k: int(v) for k, v in self.hal.read_block(REPORT).items()}
-        if self.is_model:
-            out.update({k: int(v) for k, v in self.hal.read_block(SIMX).items()})
+        if self.simx is not None:
+            out.update(self.simx.counters())
         return out
+
+
+def _check_resolution(width: int, height: int) -> None:
+    if not (1 <= width <= MAX_RESOLUTION and 1 <= height <= MAX_RESOLUTION):
+        raise ValueError(f"resolution {width}x{height}: expected 1..{MAX_RESOLUTION} each")
+
+
+def _tree_box(e: _Encoded | None) -> tuple[np.ndarray, np.ndarray]:
+    """The scene box of a tree (zeros for no tree)."""
+    return (e.tree.box_min, e.tree.box_max) if e is not None else (np.zeros(3), np.zeros(3))
 
 
 def _ast_words(n: int, root: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -383,9 +336,17 @@ def _ast_words(n: int, root: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     return words
 
 
-def _group_records(s: _Encoded, d: _Encoded) -> np.ndarray:
-    lw, hw = f24_box_words(np.array([s.tree.box_min, d.tree.box_min]),
-                           np.array([s.tree.box_max, d.tree.box_max]))
-    return GROUP_BOX.pack(2, **{f"min_{c}": lw[:, i] for i, c in enumerate("xyz")},
-                          **{f"max_{c}": hw[:, i] for i, c in enumerate("xyz")},
-                          root=np.array([s.node_start, d.node_start], dtype=np.uint32))
+def _group_boxes(s: _Encoded, d: _Encoded) -> GroupBoxes:
+    """Two group boxes (static, dynamic) in the even slot after the dynamic primitives."""
+    e = d.prim_start + len(d.prims)
+    return (e if e % 2 == 0 else e + 1, np.array([s.tree.box_min, d.tree.box_min]),
+            np.array([s.tree.box_max, d.tree.box_max]),
+            np.array([s.node_start, d.node_start], dtype=np.uint32))
+
+
+def _group_records(groups: GroupBoxes) -> np.ndarray:
+    """f24 group_box records of the group boxes."""
+    _, lo, hi, roots = groups
+    lw, hw = f24_box_words(lo, hi)
+    return GROUP_BOX.pack(len(roots), **{f"min_{c}": lw[:, i] for i, c in enumerate("xyz")},
+                          **{f"max_{c}": hw[:, i] for i, c in enumerate("xyz")}, root=roots)

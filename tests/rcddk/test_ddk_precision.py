@@ -54,7 +54,7 @@ def test_f24_writes_no_f32_records():
     dev, d = driver()
     d.set_static(TriangleSet(TRI))
     d.render()
-    assert d.f32_regions is None and d.hal.read_field(SIMX, "f32_enable") == 0
+    assert d.simx.f32_regions is None and d.hal.read_field(SIMX, "f32_enable") == 0
 
 
 def test_f32_records_hold_float32_values():
@@ -93,14 +93,14 @@ def test_switching_variant_needs_no_new_upload_from_the_application():
     d.render()
     uploads = d.static_uploads
     d.set_precision("f64")
-    sent = {k: r.bytes_written for k, r in d.f32_regions.items()}
+    sent = {k: r.bytes_written for k, r in d.simx.f32_regions.items()}
     assert sent["primitive_f32"] >= 50 * TRIANGLE_F32.size
     d.render()
     d.set_precision("f24")
     d.render()
     d.set_precision("f64")              # the device still holds the static f32 records
     d.render()
-    assert d.f32_regions["primitive_f32"].bytes_written == sent["primitive_f32"]
+    assert d.simx.f32_regions["primitive_f32"].bytes_written == sent["primitive_f32"]
     assert d.static_uploads == uploads
 
 
