@@ -68,6 +68,7 @@ class Region:
         hi = min(self.capacity, -(-hi // MEMORY_BURST) * MEMORY_BURST)
         self.mirror[offset:end] = buf
         self.valid = max(self.valid, end)
+        assert self.addr is not None  # a capacity above 0 comes with an allocation
         self._send(self.addr + lo, self.mirror[lo:hi])
         return hi - lo
 

@@ -13,36 +13,32 @@ import numpy as np
 FLAG_TRANSMITTANCE_SHADOW, FLAG_TEXTURE_ONLY, FLAG_TEXTURE_ALPHA_SHADOW = 1, 2, 4
 
 
-@dataclass
 class TriangleSet:
     """N world-space triangles with their per-vertex attributes.
 
     vertices (N, 3, 3); normals (N, 3, 3) or None for face normals; uvs (N, 3, 2) or None;
     material (N,) material names 0..511; flags (N,) FLAG_* bits; base_lod (N,) or None (1.0).
+    Every attribute is an array once constructed: None takes its default.
     """
 
-    vertices: np.ndarray
-    material: np.ndarray | None = None
-    normals: np.ndarray | None = None
-    uvs: np.ndarray | None = None
-    flags: np.ndarray | None = None
-    base_lod: np.ndarray | None = None
-
-    def __post_init__(self) -> None:
-        v = np.asarray(self.vertices, dtype=np.float32)
+    def __init__(self, vertices: np.ndarray, material: np.ndarray | int | None = None,
+                 normals: np.ndarray | None = None, uvs: np.ndarray | None = None,
+                 flags: np.ndarray | int | None = None,
+                 base_lod: np.ndarray | float | None = None) -> None:
+        v = np.asarray(vertices, dtype=np.float32)
         if v.ndim != 3 or v.shape[1:] != (3, 3):
             raise ValueError(f"vertices of shape {v.shape}: expected (N, 3, 3)")
-        self.vertices = np.ascontiguousarray(v)
+        self.vertices: np.ndarray = np.ascontiguousarray(v)
         n = len(v)
-        self.material = self._per_tri(self.material, n, np.uint32, "material", 0)
+        self.material: np.ndarray = self._per_tri(material, n, np.uint32, "material", 0)
         if np.any(self.material > 511):
             raise ValueError(f"material name {int(self.material.max())}: expected 0..511")
-        self.flags = self._per_tri(self.flags, n, np.uint32, "flags", 0)
-        self.base_lod = self._per_tri(self.base_lod, n, np.float32, "base_lod", 1.0)
-        if self.normals is None:
-            self.normals = np.repeat(face_normals(self.vertices)[:, None, :], 3, axis=1)
-        self.normals = self._attr(self.normals, (n, 3, 3), "normals")
-        self.uvs = self._attr(np.zeros((n, 3, 2)) if self.uvs is None else self.uvs, (n, 3, 2), "uvs")
+        self.flags: np.ndarray = self._per_tri(flags, n, np.uint32, "flags", 0)
+        self.base_lod: np.ndarray = self._per_tri(base_lod, n, np.float32, "base_lod", 1.0)
+        if normals is None:
+            normals = np.repeat(face_normals(self.vertices)[:, None, :], 3, axis=1)
+        self.normals: np.ndarray = self._attr(normals, (n, 3, 3), "normals")
+        self.uvs: np.ndarray = self._attr(np.zeros((n, 3, 2)) if uvs is None else uvs, (n, 3, 2), "uvs")
 
     @staticmethod
     def _per_tri(a, n, dtype, name, default):

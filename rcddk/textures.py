@@ -46,7 +46,7 @@ def tile_level(level: np.ndarray) -> np.ndarray:
     h, w = level.shape[:2]
     px = level.astype(np.uint32)
     words = np.zeros(h * w, dtype=np.uint32)
-    packed = sum(px[..., c] << np.uint32(TEXEL_SHIFT[c]) for c in range(4)).astype(np.uint32)
+    packed = np.bitwise_or.reduce([px[..., c] << np.uint32(TEXEL_SHIFT[c]) for c in range(4)])
     y, x = np.mgrid[0:h, 0:w]
     words[texel_index(x.ravel(), y.ravel(), w)] = packed.ravel()
     return words
