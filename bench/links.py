@@ -13,7 +13,8 @@ Measured, in one run:
 The pty is not rate-limited like a real line: a real 3 Mbaud UART moves 0.29 MiB/s, so the
 table also gives the line-rate bound of one frame on such a line.
 
-    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.links [--mib 16] [--frames 7] [--repeats 3] [--quick]
+    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.links \
+        [--mib 16] [--frames 7] [--repeats 3] [--quick]
 """
 from __future__ import annotations
 
@@ -161,13 +162,14 @@ def main() -> None:
             for name, d in drivers.items():
                 t0 = time.perf_counter()
                 images[name].append(d.render(moving_cube(f)))
-                times[name].append((time.perf_counter() - t0, d.times.upload, d.times.render, d.times.readback))
+                times[name].append((time.perf_counter() - t0, d.times.upload, d.times.render,
+                                    d.times.readback))
         ms = {name: np.median(np.array(t), axis=0) * 1000 for name, t in times.items()}
         base = ms["inproc"]
         fb_bytes = 4 * W * H
-        print(f"\nbench.links: {args.mib} MiB memory write/read (best of {args.repeats}); {args.frames} frames "
-              f"{W}x{H} of a Cornell-box room ({n_tris} static triangles, a moving 10-triangle block, "
-              f"4 lights, shadows), interleaved across transports, median ms per frame\n")
+        print(f"\nbench.links: {args.mib} MiB memory write/read (best of {args.repeats}); "
+              f"{args.frames} frames {W}x{H} of a Cornell-box room ({n_tris} static triangles, a moving "
+              f"10-triangle block, 4 lights, shadows), interleaved across transports, median ms per frame\n")
         head = (f"{'transport':<16} {'payload':>7} {'write MiB/s':>11} {'read MiB/s':>10} {'frame':>7} "
                 f"{'upload':>7} {'render':>7} {'readback':>8} {'overhead':>8} {'x inproc':>8} {'same':>5}")
         print(head)
@@ -176,15 +178,15 @@ def main() -> None:
             total, up, ren, rb = ms[name]
             over = total - base[0]
             payload = getattr(hals[name].transport, "payload", None)
-            same = all(np.array_equal(a, b) for a, b in zip(images[name], images["inproc"]))
-            print(f"{name:<16} {payload or '-':>7} {rates[name][0]:>11.1f} {rates[name][1]:>10.1f} {total:>7.1f} "
-                  f"{up:>7.1f} {ren:>7.1f} {rb:>8.1f} {over:>8.1f} {total / base[0]:>8.2f} "
+            same = all(np.array_equal(a, b) for a, b in zip(images[name], images["inproc"], strict=True))
+            print(f"{name:<16} {payload or '-':>7} {rates[name][0]:>11.1f} {rates[name][1]:>10.1f} "
+                  f"{total:>7.1f} {up:>7.1f} {ren:>7.1f} {rb:>8.1f} {over:>8.1f} {total / base[0]:>8.2f} "
                   f"{'yes' if same else 'NO':>5}")
         line = UART_BAUD / 10 / (1 << 20)
-        print(f"\noverhead: median frame time minus inproc's; render: CONTROL start to end as the host sees "
-              f"it (the device's work plus the link's round trips).\nA real {UART_BAUD // 1_000_000} Mbaud UART "
-              f"moves {line:.2f} MiB/s: one {W}x{H} framebuffer ({fb_bytes / (1 << 20):.2f} MiB) alone takes "
-              f"{fb_bytes / (UART_BAUD / 10):.1f} s on it.")
+        print(f"\noverhead: median frame time minus inproc's; render: CONTROL start to end as the host "
+              f"sees it (the device's work plus the link's round trips).\n"
+              f"A real {UART_BAUD // 1_000_000} Mbaud UART moves {line:.2f} MiB/s: one {W}x{H} framebuffer "
+              f"({fb_bytes / (1 << 20):.2f} MiB) alone takes {fb_bytes / (UART_BAUD / 10):.1f} s on it.")
     finally:
         for hal in hals.values():
             hal.close()

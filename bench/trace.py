@@ -180,7 +180,6 @@ def main(argv=None) -> None:
     rows = []
     t0 = time.perf_counter()
     d.render()
-    build = d.static_build_time
     f24, t24 = device_rate(d)
     hits_dev = (d.read_framebuffer().reshape(-1, 3).max(axis=1) > 0).mean()
     o, dirs = primary_rays(d)

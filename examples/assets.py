@@ -45,7 +45,7 @@ def _uv_sphere(stacks: int, slices: int):
             else:
                 rows += [(i, j, 0), (i + 1, j, 0), (i + 1, j + 1, 0),
                          (i, j, 0), (i + 1, j + 1, 0), (i, j + 1, 0)]
-    st, sl, pole = (np.array(c) for c in zip(*rows))
+    st, sl, pole = (np.array(c) for c in zip(*rows, strict=True))
     theta = st * np.pi / stacks
     phi = sl * 2 * np.pi / slices
     s = np.sin(theta)

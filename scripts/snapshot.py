@@ -36,8 +36,8 @@ def render_all(size: tuple[int, int], frames: int, variants: tuple[str, ...]) ->
             app = example_class(name)(width=w, height=h)
             reports: list[dict[str, int]] = []
             run = app.run(frames=frames, out_dir=None, device=f"inproc://?precision={variant}",
-                          progress=lambda f, app=app: reports.append(app.context.driver.report()))
-            for i, (f, rep) in enumerate(zip(run.frames, reports)):
+                          progress=lambda _, a=app, r=reports: r.append(a.context.driver.report()))
+            for i, (f, rep) in enumerate(zip(run.frames, reports, strict=True)):
                 key = f"{name}/{variant}/{i}"
                 out[key + "/image"] = f.image
                 names = sorted(rep)
@@ -64,7 +64,7 @@ def compare(old: dict[str, np.ndarray], new: dict[str, np.ndarray]) -> list[str]
         elif not np.array_equal(a, b):
             if key.endswith("/counters"):
                 names = old[key[: -len("counters")] + "counter_names"]
-                moved = [f"{n} {int(x)}->{int(y)}" for n, x, y in zip(names, a, b) if x != y]
+                moved = [f"{n} {int(x)}->{int(y)}" for n, x, y in zip(names, a, b, strict=True) if x != y]
                 diffs.append(f"{key}: {', '.join(moved)}")
             else:
                 diffs.append(f"{key}: differs")

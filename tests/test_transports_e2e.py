@@ -113,8 +113,8 @@ class Server:
     def __init__(self, *args: str) -> None:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
         env.setdefault("NUMBA_CACHE_DIR", os.path.join(ROOT, ".numba_cache"))
-        self.proc = subprocess.Popen([sys.executable, "-m", "rcdevice_sim", "serve", *args], cwd=ROOT, env=env,
-                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.proc = subprocess.Popen([sys.executable, "-m", "rcdevice_sim", "serve", *args], cwd=ROOT,
+                                     env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.log: list[str] = []
         self._log_thread = threading.Thread(target=self._drain, daemon=True)
         self._log_thread.start()
@@ -122,7 +122,8 @@ class Server:
         self.url = self.proc.stdout.readline().strip() if ready else ""
         if not self.url:
             self.stop()
-            raise AssertionError(f"server {args} printed no URL within {URL_WAIT} s; log:\n" + "".join(self.log))
+            raise AssertionError(f"server {args} printed no URL within {URL_WAIT} s; log:\n"
+                                 + "".join(self.log))
 
     def _drain(self) -> None:
         for line in self.proc.stderr:
@@ -207,7 +208,7 @@ def test_three_frames_are_bit_identical_on_every_transport(transport, servers, r
     ref_images, ref_reports = reference
     assert images[0].shape == (120, 160, 3)
     assert len({img.tobytes() for img in images}) == 3, "the cube moved: three different frames"
-    for k, (img, ref) in enumerate(zip(images, ref_images)):
+    for k, (img, ref) in enumerate(zip(images, ref_images, strict=True)):
         assert np.array_equal(img, ref), f"{transport}: frame {k} differs from inproc in " \
                                          f"{int((img != ref).any(-1).sum())} pixels"
     assert reports == ref_reports
@@ -225,7 +226,8 @@ def test_100_frames_through_a_noisy_cable_are_bit_identical(servers) -> None:
                         weights={"drop": 1, "flip": 1, "duplicate": 1, "delay": 0.2}, delay=0.01).start()
     try:
         # small frames so that most survive the noise; a short per-try deadline on loopback
-        client = connect_through(host_end, reply_timeout=0.03, retries=15, max_payload=256, timeout=FRAME_BUDGET)
+        client = connect_through(host_end, reply_timeout=0.03, retries=15, max_payload=256,
+                                 timeout=FRAME_BUDGET)
         images, _ = render_frames(Hal(client), 32, 24, frames, spheres=1, rings=8)
     finally:
         relay.close()
@@ -276,7 +278,8 @@ from rcddk.scene import Camera, Light, Material, TriangleSet
 d = Driver(open_hal(%r), 1024, 768)
 d.camera = Camera(eye=(0, 1, 4), center=(0, 0, 0), near=0.1, view_width=0.12, view_height=0.09)
 d.lights = [Light(position=(2, 3, 3), ambient=(0.2, 0.2, 0.2))]
-floor = np.array([[[-3, -1, -3], [3, -1, 3], [3, -1, -3]], [[-3, -1, -3], [-3, -1, 3], [3, -1, 3]]], np.float32)
+floor = np.array([[[-3, -1, -3], [3, -1, 3], [3, -1, -3]],
+                  [[-3, -1, -3], [-3, -1, 3], [3, -1, 3]]], np.float32)
 d.set_static(TriangleSet(floor))
 for k in range(1000):
     tri = np.array([[[0, 1, 0], [-1, -1, 0], [1, -1, 0]]], np.float32) + np.float32(0.01 * k)

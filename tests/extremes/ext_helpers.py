@@ -62,7 +62,7 @@ def icosphere(level: int, center=(0, 0, 0), radius: float = 1.0) -> np.ndarray:
     for _ in range(level):
         cache, out = {}, []
 
-        def mid(a, b):
+        def mid(a, b, cache=cache):
             key = (min(a, b), max(a, b))
             if key not in cache:
                 m = verts[a] + verts[b]

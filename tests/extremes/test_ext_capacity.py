@@ -11,8 +11,9 @@ import pytest
 
 from rcapi import (RC_AMBIENT, RC_AMBIENT_AND_DIFFUSE, RC_CLAMP_TO_EDGE, RC_DIFFUSE,
                    RC_FRONT_AND_BACK, RC_GENERATE_MIPMAP, RC_LIGHT0, RC_LIGHTING, RC_POSITION,
-                   RC_RGB, RC_TEXTURE_2D, RC_TEXTURE_WRAP_S, RC_TEXTURE_WRAP_T, RC_UNSIGNED_BYTE, rcBindMaterial, rcBindTexture, rcClearColor,
-                   rcEnable, rcGenMaterials, rcGenTextures, rcLightfv, rcMaterialfv,
+                   RC_RGB, RC_TEXTURE_2D, RC_TEXTURE_WRAP_S, RC_TEXTURE_WRAP_T, RC_UNSIGNED_BYTE,
+                   rcBindMaterial, rcBindTexture, rcClearColor, rcEnable, rcGenMaterials,
+                   rcGenTextures, rcLightfv, rcMaterialfv,
                    rcStaticSceneBegin, rcStaticSceneEnd, rcTexImage2D, rcTexParameteri)
 
 from ext_helpers import VARIANTS, api_camera, api_context, api_draw, api_frame, quad

@@ -102,7 +102,7 @@ def test_needle_triangles(variant):
         spans.append((x > -0.85) & (x < 0.85))
     img, _ = render(variant, np.array(tris), w, h, cam, materials=GREY, lights=AMBIENT_ONLY,
                     shadow=False, background=GREEN)
-    shown = [(~is_background(img[r]))[span].mean() for r, span in zip(rows, spans)]
+    shown = [(~is_background(img[r]))[span].mean() for r, span in zip(rows, spans, strict=True)]
     assert min(shown) >= 0.9, shown
 
 

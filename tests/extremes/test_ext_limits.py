@@ -90,7 +90,7 @@ def test_huge_triangle(variant, scale):
     centre exactly lit by the default light, the corner between its ambient and that."""
     c, corner = frame(variant, scale=scale)
     assert c.tolist() == [lit(0.8), lit(0.4), lit(0.2)]
-    assert all(byte(v) <= k <= lit(v) for v, k in zip((0.8, 0.4, 0.2), corner.tolist())), corner
+    assert all(byte(v) <= k <= lit(v) for v, k in zip((0.8, 0.4, 0.2), corner.tolist(), strict=True)), corner
 
 
 @pytest.mark.parametrize("variant", VARIANTS)
@@ -137,5 +137,5 @@ def test_specular_and_refraction_limits(variant):
     for eta in (BIG, TINY):
         c, _ = frame(variant, material={RC_TRANSMITTANCE: [0.5, 0.5, 0.5, 1.0],
                                         RC_REFRACTION_INDEX: eta})
-        want = [byte(0.5 * lit(v) / 256 + 0.5 * b) for v, b in zip((0.8, 0.4, 0.2), CLEAR)]
+        want = [byte(0.5 * lit(v) / 256 + 0.5 * b) for v, b in zip((0.8, 0.4, 0.2), CLEAR, strict=True)]
         assert np.abs(c - want).max() <= 3, (eta, c, want)

@@ -278,15 +278,16 @@ def look_at(eye: Sequence[float], center: Sequence[float],
     return m @ t
 
 
-def frustum_matrix(l: float, r: float, b: float, t: float,
-                   n: float, f: float) -> np.ndarray:
+def frustum_matrix(left: float, right: float, bottom: float, top: float,
+                   near: float, far: float) -> np.ndarray:
     """The glFrustum matrix."""
-    if not (n > 0 and f > 0 and l != r and b != t and n != f):
-        raise ValueError(f"bad frustum {(l, r, b, t, n, f)!r}")
+    if not (near > 0 and far > 0 and left != right and bottom != top and near != far):
+        raise ValueError(f"bad frustum {(left, right, bottom, top, near, far)!r}")
+    w, h, d = right - left, top - bottom, far - near
     return np.array([
-        [2 * n / (r - l), 0, (r + l) / (r - l), 0],
-        [0, 2 * n / (t - b), (t + b) / (t - b), 0],
-        [0, 0, -(f + n) / (f - n), -2 * f * n / (f - n)],
+        [2 * near / w, 0, (right + left) / w, 0],
+        [0, 2 * near / h, (top + bottom) / h, 0],
+        [0, 0, -(far + near) / d, -2 * far * near / d],
         [0, 0, -1, 0],
     ], dtype=np.float64)
 
@@ -482,7 +483,8 @@ class _Display:
                 f"libegl-mesa0 / libgl1-mesa-dri installed? {_INSTALL_HINT}")
         self.dpy = dpy
         self.version = (major.value, minor.value)
-        q = lambda e: (egl.eglQueryString(dpy, e) or b"").decode()
+        def q(e):
+            return (egl.eglQueryString(dpy, e) or b"").decode()
         self.vendor = q(EGL_VENDOR)
         self.client_apis = q(EGL_CLIENT_APIS)
         self.extensions = q(EGL_EXTENSIONS).split()
@@ -648,7 +650,8 @@ class Gles1Oracle:
 
     def _check_context(self):
         gl = self._d.gles1()
-        s = lambda e: (gl.glGetString(e) or b"").decode()
+        def s(e):
+            return (gl.glGetString(e) or b"").decode()
         self.gl_version, self.gl_renderer, self.gl_vendor = (
             s(GL_VERSION), s(GL_RENDERER), s(GL_VENDOR))
         self.gl_extensions = s(GL_EXTENSIONS).split()
@@ -782,11 +785,11 @@ class Gles1Oracle:
 
     def _setup_camera(self, camera: dict):
         gl = self._d.gles1()
-        l, r, b, t, n, f = camera_frustum(camera, self.width, self.height)
+        frustum = camera_frustum(camera, self.width, self.height)
         la = look_at(camera["eye"], camera["center"], camera["up"])
         self._reset_matrix_stack(GL_PROJECTION, GL_PROJECTION_STACK_DEPTH)
-        gl.glFrustumf(l, r, b, t, n, f)
-        self._check(f"glFrustumf{(l, r, b, t, n, f)}")
+        gl.glFrustumf(*frustum)
+        self._check(f"glFrustumf{tuple(frustum)}")
         gl.glMultMatrixf(_m16(pack_matrix(la), "look_at"))
         self._check("glMultMatrixf(look_at)")
 

@@ -53,7 +53,9 @@ def teardown_module(module):
 
 
 def f32(rng, lo, hi, n=None):
-    return np.float32(rng.uniform(lo, hi, n)).astype(np.float64) if n else float(np.float32(rng.uniform(lo, hi)))
+    if n:
+        return np.float32(rng.uniform(lo, hi, n)).astype(np.float64)
+    return float(np.float32(rng.uniform(lo, hi)))
 
 
 def random_ops(rng, n_ops: int, with_stack=True):
@@ -134,7 +136,7 @@ def rasterise(tris, cam, width: int, height: int) -> np.ndarray:
     px = (x + cam.view_width / 2) / cam.view_width * width
     py = (cam.view_height / 2 - y) / cam.view_height * height
     out = np.zeros((height, width), bool)
-    for (x0, x1, x2), (y0, y1, y2), dz in zip(px, py, depth):
+    for (x0, x1, x2), (y0, y1, y2), dz in zip(px, py, depth, strict=True):
         if np.any(dz <= 0):
             raise AssertionError("test geometry must lie in front of the camera")
         lo_x, hi_x = max(int(np.floor(min(x0, x1, x2))), 0), min(int(np.ceil(max(x0, x1, x2))), width)

@@ -72,7 +72,8 @@ def ref_from_m16(m16):
 
 def ref_modelview(ops):
     """Numpy model of the GL matrix stack; float32-rounded inputs as GL sees."""
-    f32 = lambda v: [float(np.float32(x)) for x in v]
+    def f32(v):
+        return [float(np.float32(x)) for x in v]
     stack = [np.identity(4)]
     for op in ops:
         name, args = op[0], op[1:]

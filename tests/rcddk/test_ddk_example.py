@@ -1,5 +1,4 @@
 """The driver-level example of docs/ddk.md renders what its scene says."""
-import numpy as np
 
 from examples.ddk_by_hand import render
 

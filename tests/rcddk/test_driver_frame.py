@@ -6,7 +6,7 @@ import pytest
 
 from rchal import Hal, open_hal
 from rchal.hal import DeviceTimeout
-from rchal.spec.registers import AST, BLOCKS, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION
+from rchal.spec.registers import BLOCKS, CONTROL
 from rchal.transport import Transport
 from rcddk.driver import Driver
 from rcddk.scene import Camera, Material, TriangleSet
@@ -125,7 +125,8 @@ def test_region_growth_keeps_resident_data():
     d.set_static(quad())
     node_addr = d.regions["primitive"].addr
     before = d.render()
-    big = TriangleSet(np.random.default_rng(0).uniform(-0.01, 0.01, (3000, 3, 3)).astype(np.float32) + [5, 5, 0])
+    small = np.random.default_rng(0).uniform(-0.01, 0.01, (3000, 3, 3)).astype(np.float32)
+    big = TriangleSet(small + [5, 5, 0])
     d.render(big)                     # forces the primitive region to grow and move
     assert d.regions["primitive"].addr != node_addr
     after = d.render()
