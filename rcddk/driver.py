@@ -89,7 +89,7 @@ class Driver:
         _check_resolution(width, height)
         self._fb_addr = self._set_surface(width, height)
         self._init_registers()
-        self._static_gen = 0
+        self._static_gen = 0  # bumped by set_static: tells simx whether its f32 copy is current
         self.precision = self.simx.variant() if self.simx is not None else "f24"
         wanted = precision or getattr(hal.transport, "precision", None)
         if wanted:
