@@ -330,7 +330,7 @@ def plot(runs: dict, scenes: list[str], path: str) -> bool:
             marker, colour = STYLE[v]
             ax.scatter([p[2] for p in mine], [p[3] for p in mine], marker=marker, color=colour,
                        s=36, label=v, zorder=3)
-    for s, v, ms, db in pts:
+    for s, _, ms, db in pts:
         if s in STRESS and db < PSNR_TOP:
             ax.annotate(s, (ms, db), xytext=(7, 0), textcoords="offset points", va="center",
                         fontsize=8, color="0.35")

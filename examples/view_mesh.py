@@ -223,7 +223,7 @@ class ViewMesh(RCFramework):
         names = rcGenMaterials(len(self.parts))  # copies of material 0: untextured
         rcSceneAllInit()
         rcStaticSceneBegin()
-        for name, part in zip(names, self.parts):
+        for name, part in zip(names, self.parts, strict=True):
             rcBindMaterial(name)
             rcMaterialfv(RC_FRONT_AND_BACK, RC_AMBIENT, [*part.ambient, 1.0])
             rcMaterialfv(RC_FRONT_AND_BACK, RC_DIFFUSE, [*part.colour, 1.0])
@@ -277,7 +277,7 @@ class ViewMesh(RCFramework):
         try:
             return super(ViewMesh, bound).main(argv)
         except MeshFileError as e:
-            raise SystemExit(str(e))
+            raise SystemExit(str(e)) from e
 
 
 if __name__ == "__main__":

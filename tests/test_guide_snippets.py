@@ -78,7 +78,8 @@ def test_guide_snippets_run_and_render(tmp_path, monkeypatch):
                     continue
                 before = seen.get(name)
                 if before is not None and len(before) == len(images) and all(
-                        a.shape == b.shape and np.array_equal(a, b) for a, b in zip(before, images)):
+                        a.shape == b.shape and np.array_equal(a, b)
+                        for a, b in zip(before, images, strict=True)):
                     continue
                 for img in images:
                     why = blank_reason(img)

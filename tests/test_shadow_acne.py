@@ -2,7 +2,8 @@
 curved surface, bounded per precision variant.
 
 The scene: a UV sphere of 39,600 triangles (examples.assets.uv_sphere with 100 stacks and
-200 slices, smooth vertex normals, turned so that its poles are on the y axis), radius 1, seen from (0, 0, 4) at 200x150, lit by a point light at (20, 0.3, 0), so that the
+200 slices, smooth vertex normals, turned so that its poles are on the y axis), radius 1,
+seen from (0, 0, 4) at 200x150, lit by a point light at (20, 0.3, 0), so that the
 terminator runs down the middle of the disc and the silhouette is lit at grazing angles.
 A pixel is **lit** when f64 puts more than LIT (sum of the three channels, in 1/255 steps)
 above the ambient-only frame (the same scene with the light's diffuse at 0), and
@@ -10,7 +11,8 @@ above the ambient-only frame (the same scene with the light's diffuse at 0), and
 
 Measured (2026-12-18, this file's scene): of 5102 lit pixels, f24 speckles 8 (0.16%),
 f24x 14 (0.27%), f32 0 and f64 0 by definition. Every speckle lies within 9 pixels of the
-silhouette (the disc's radius is 61), where the view ray grazes the surface. The cause is the board's, not a model
+silhouette (the disc's radius is 61), where the view ray grazes the surface. The cause is
+the board's, not a model
 error: the shadow ray starts at the hit point moved per axis against the view direction by a
 few f24 ULPs of the coordinate (ALGORITHMS 6.2, units/secondary.offset_origin), which at a
 grazing view can put it under the surface by about 6e-5, and the minimum hit distance the
@@ -18,7 +20,8 @@ DDK programs (AST.min_dist = 2^-15 = 3.05e-5) is smaller than that, so the shado
 the neighbouring triangle as an occluder. f24x (the board's arithmetic) shows the same share;
 f32 and f64 move the origin by 2^-24-scale steps, far below 2^-15. Raising min_dist to 2^-10
 removes the speckles of f24 (2^-26, the vendor emulator's constant: 0.24%; 2^-12: 0.08%;
-a 4x larger offset multiplies them instead: 0.90%), so the remedy is the application's: a minimum distance matched to the scene's scale.
+a 4x larger offset multiplies them instead: 0.90%), so the remedy is the application's: a
+minimum distance matched to the scene's scale.
 
 Bounds: f24 and f24x between MIN_SHARE and MAX_SHARE (the measurements with a margin of
 2.5 each way); f32 at most one pixel; with min_dist 2^-10, f24 at most one pixel.

@@ -37,7 +37,7 @@ def write_obj(folder) -> str:
     (folder / "cube.mtl").write_text("newmtl red\nKa 0.9 0.1 0.1\nKd 0.9 0.1 0.1\n"
                                      "newmtl blue\nKa 0.1 0.2 0.9\nKd 0.1 0.2 0.9\n")
     lines = ["mtllib cube.mtl"] + [f"v {x} {y} {z}" for x, y, z in CORNERS]
-    for i, f in enumerate(FACES):
+    for f in FACES:
         a, b, c = CORNERS[f]
         n = np.cross(b - a, c - a)
         lines.append("vn %g %g %g" % tuple(n / np.linalg.norm(n)))
@@ -61,7 +61,7 @@ def write_textured_obj(folder) -> str:
     lines += ["vt 0 0", "vt 1 0", "vt 0 1", "vt 1 1"]
     for i, f in enumerate(FACES):
         uv = (1, 2, 3) if i % 2 == 0 else (2, 4, 3)
-        lines.append("f " + " ".join(f"{v + 1}/{t}" for v, t in zip(f, uv)))
+        lines.append("f " + " ".join(f"{v + 1}/{t}" for v, t in zip(f, uv, strict=True)))
     path = folder / "textured.obj"
     path.write_text("\n".join(lines) + "\n")
     return str(path)
@@ -77,7 +77,7 @@ def write_with_trimesh(folder, ext: str) -> str:
     if ext == "glb":
         from trimesh.visual.material import PBRMaterial
         halves = [trimesh.Trimesh(CORNERS, FACES[m], process=False) for m in (TOP, ~TOP)]
-        for mesh, rgba in zip(halves, (RED, GREEN)):
+        for mesh, rgba in zip(halves, (RED, GREEN), strict=True):
             mesh.visual = trimesh.visual.TextureVisuals(material=PBRMaterial(baseColorFactor=rgba))
         scene = trimesh.Scene(halves)
         data = scene.export(file_type="glb", include_normals=False)
@@ -126,7 +126,7 @@ def signed_distance(poly, width, height) -> np.ndarray:
     """Per pixel sample: the distance inside the convex polygon (negative outside)."""
     jj, ii = np.mgrid[0:height, 0:width].astype(np.float64) + 0.5
     d = np.full((height, width), np.inf)
-    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+    for a, b in zip(poly, np.roll(poly, -1, axis=0), strict=True):
         e = b - a
         n = np.array([-e[1], e[0]]) / np.linalg.norm(e)  # inward for counter-clockwise
         d = np.minimum(d, (ii - a[0]) * n[0] + (jj - a[1]) * n[1])
