@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from rchal.hal import Hal
+from rchal.provenance import labelled
 from rchal.spec.records import F32_STATE_BYTES, PRIMITIVE_INFO_F32, TRIANGLE_F32
 from rchal.spec.registers import SIMX, SIMX_ERRORS, SIMX_ID, VARIANTS
 
@@ -98,6 +99,7 @@ class Simx:
             raise RuntimeError("f32 records written before place_f32 made their regions")
         return self.f32_regions
 
+    @labelled
     def write_f32_triangles(self, tris: TriangleSet, prim_start: int) -> None:
         """float32 triangle and primitive info records of ``tris`` from slot ``prim_start``."""
         r = self._regions()
@@ -115,6 +117,7 @@ class Simx:
             self.write_f32_triangles(tris, 0)
             self._static_generation = generation
 
+    @labelled
     def write_f32_frame(self, frame: dict[str, float], lights: list[Light],
                         materials: dict[int, Material], groups: GroupBoxes | None) -> None:
         """The f32 state block, the group boxes' f32 slots and the SIMX pointers to them."""
