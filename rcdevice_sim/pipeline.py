@@ -16,12 +16,13 @@ TILE_CHUNK at a time, the GIL released); each tile keeps its own counters and sc
 arrays, so the parallel loop shares nothing but the framebuffer; one kernel call per tile
 (trace_tile) first traces the tile's primary rays in packets of 4 x 4 (units/packets: the
 hits, counts and errors of closest_hit ray by ray, found with one node visit per packet:
-the coherent rays share their loads), then runs the per-pixel state machine, where a secondary ray that misses every group box (the test closest_hit starts
-with) is a miss without the traversal call. (1 - max S) is clamped at 0 so that a strong
-highlight cannot make the transmitted weight negative. A pixel traces at most MAX_RAYS rays
-(the stack and the depth limit already bound it; this is a belt). The first error of a tile
-and the pixel it came from are kept in the tile's counters. Every float is the variant's type: the kernels are
-compiled once per dtype of the arrays passed in (float32 for f24 and f32, float64 for f64
+the coherent rays share their loads), then runs the per-pixel state machine, where a
+secondary ray that misses every group box (the test closest_hit starts with) is a miss
+without the traversal call. (1 - max S) is clamped at 0 so that a strong highlight cannot
+make the transmitted weight negative. A pixel traces at most MAX_RAYS rays (the stack and
+the depth limit already bound it; this is a belt). The first error of a tile and the pixel
+it came from are kept in the tile's counters. Every float is the variant's type: the kernels
+are compiled once per dtype of the arrays passed in (float32 for f24 and f32, float64 for f64
 and f24x) and per type of ``fx`` (units/f24x: None for the bare operations, FX_ON for the
 f24x variant, where every operation of the datapath is rounded to f24).
 Units (SIMX.units_used, DESIGN 6): ip[IP_UNITS] holds the SIMX_UNITS bits of the units the

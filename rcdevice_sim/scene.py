@@ -149,7 +149,8 @@ class SceneArrays:
         dtype = np.dtype(dtype)
         t = self._typed.get(dtype)
         if t is None:
-            f = lambda a: np.ascontiguousarray(a, dtype=dtype)
+            def f(a):
+                return np.ascontiguousarray(a, dtype=dtype)
             itype = np.int32 if dtype.itemsize == 4 else np.int64
             node_f = np.zeros((self.node_split.size, 2), dtype=dtype)
             node_f[:, 0] = self.node_split

@@ -112,7 +112,7 @@ class TextureCache:
         offsets: dict[tuple, int] = {}
         blocks = []
         total = 0
-        for (m, slot, w, base, lw, lh, mip, _reg), key, _gen, data in entries:
+        for (m, slot, w, _base, lw, lh, mip, _reg), key, _gen, data in entries:
             if key not in offsets:
                 offsets[key] = total
                 blocks.append(data)

@@ -53,7 +53,7 @@ class Transport(ABC):
     def mem_size(self) -> int:
         """Bytes of device memory."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 (an optional hook: most transports override it)
         """Release the link; the default has nothing to release."""
 
     def __enter__(self) -> "Transport":

@@ -339,7 +339,7 @@ def block_by_name(name: str) -> Block:
 def _check_no_overlap() -> None:
     spans = sorted((b.base + i * b.stride, b.base + i * b.stride + 4 * b.dwords, b.name)
                    for b in BLOCKS for i in range(b.count))
-    for (s0, e0, n0), (s1, _, n1) in zip(spans, spans[1:]):
+    for (_, e0, n0), (s1, _, n1) in zip(spans, spans[1:]):
         if s1 < e0:
             raise ValueError(f"register blocks {n0} and {n1} overlap")
 

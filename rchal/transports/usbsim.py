@@ -22,7 +22,6 @@ The descriptors are made up here (no real board has them); docs/link-protocol.md
 """
 from __future__ import annotations
 
-import array
 import errno
 import os
 import select

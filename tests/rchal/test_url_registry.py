@@ -224,5 +224,6 @@ def test_the_url_tables_list_every_scheme_and_option() -> None:
     for row in ("| `precision` | every URL | `f24`, `f64`, `f24x`, `f32` |",
                 "| `baud` | `serial://` | whole number > 0 | 115200 |",
                 "| `timeout` | `serial://`, `socket://`, `usb://`, `usbsim://` | number > 0 | 10 |",
-                "| `max_payload` | `serial://`, `socket://`, `usb://`, `usbsim://` | whole number 256..65536 | 16384 |"):
+                "| `max_payload` | `serial://`, `socket://`, `usb://`, `usbsim://` | whole number 256..65536 "
+                "| 16384 |"):
         assert row in tables
