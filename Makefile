@@ -8,7 +8,7 @@ ORACLE_STAMP := $(VENV)/.oracle-deps
 LINT_STAMP := $(VENV)/.lint-deps
 # numba's cache notices a change to the file of a jitted function but not to the files of
 # the functions it calls, so the cache folder is keyed by a hash of every jitted source.
-JIT_HASH := $(shell cat rcdevice_sim/*.py rcdevice_sim/units/*.py rcddk/kdtree.py 2>/dev/null | cksum | cut -d" " -f1)
+JIT_HASH := $(shell cat rcdevice_sim/*.py rcdevice_sim/units/*.py rcddk/kdtree/*.py 2>/dev/null | cksum | cut -d" " -f1)
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache/$(JIT_HASH)
 
 .PHONY: demo test lint venv oracle-deps golden golden-streams clean

@@ -24,8 +24,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from rcddk import kdtree  # noqa: E402
-from rcddk.kdtree import build_kdtree  # noqa: E402
+from rcddk.kdtree import build_kdtree, jobs  # noqa: E402
 
 SIZES = (10_000, 65_536, 262_144)
 
@@ -73,8 +72,8 @@ def startup_times() -> tuple[float, float]:
 def best_of(v: np.ndarray, runs: int, threads: int):
     """Best wall time of `runs` builds with `threads` job threads, the CPU time of that run
     (all threads) and the tree."""
-    saved = kdtree.THREADS
-    kdtree.THREADS = threads
+    saved = jobs.THREADS
+    jobs.THREADS = threads
     try:
         best, cpu, tree = float("inf"), 0.0, None
         for _ in range(runs):
@@ -85,7 +84,7 @@ def best_of(v: np.ndarray, runs: int, threads: int):
                 best, cpu = dt, dc
         return best, cpu, tree
     finally:
-        kdtree.THREADS = saved
+        jobs.THREADS = saved
 
 
 def main() -> None:
@@ -100,7 +99,7 @@ def main() -> None:
               f"cached load {cached:.2f} s")
     build_kdtree(random_triangles(1000))          # load/compile outside the timings
 
-    threads = kdtree.THREADS
+    threads = jobs.THREADS
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs; "
           f"build = best wall time of {args.runs} (cpu = CPU time of that run, all threads)")
     print(f"{'scene':<7} {'triangles':>9} {f'build ms ({threads} thr)':>17} {'cpu ms':>7} "

@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from rchal.spec.numformats import f24_quantize_array
+from rchal.spec.numformats import f24_encode_array, f24_quantize_array
 from rchal.spec.records import AXIS_LEAF, KD_NODE
 from rcddk.kdtree import (
-    C_NODE, C_PRIM, MAX_LEAF, MAX_TDN, build_kdtree, choose_split_binned, choose_split_exact,
-    decode_kdtree, kdtree_sah, root_box, triangle_bounds, walk_kdtree,
+    C_NODE, C_PRIM, MAX_LEAF, MAX_TDN, KdTree, build_kdtree, choose_split_binned,
+    choose_split_exact, decode_kdtree, kdtree_sah, root_box, triangle_bounds, walk_kdtree,
 )
-from rcddk import kdtree as kd
+from rcddk.kdtree import bounds, cost, jobs
 
 F32 = np.float32
 HYP = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -317,7 +317,7 @@ def median_tree(verts):
             right = ids[hi[ids, a] > p]
             if bmin[a] < p < bmax[a] and len(left) < len(ids) and len(right) < len(ids):
                 axis[k] = a
-                number[k] = int(kd.f24_encode_array(np.array([p], F32))[0])
+                number[k] = int(f24_encode_array(np.array([p], F32))[0])
                 lmax, rmin = bmax.copy(), bmin.copy()
                 lmax[a] = p
                 rmin[a] = p
@@ -332,8 +332,8 @@ def median_tree(verts):
     rec(np.arange(len(verts)), bmin0, bmax0)
     nodes = KD_NODE.pack(len(axis), number=np.array(number, np.uint32),
                          index=np.array(index, np.uint32), axis=np.array(axis, np.uint32))
-    return kd.KdTree(nodes=nodes, lists=np.array(lists, np.uint32), box_min=bmin0, box_max=bmax0,
-                     stats=None, node_boxes=None)
+    return KdTree(nodes=nodes, lists=np.array(lists, np.uint32), box_min=bmin0, box_max=bmax0,
+                  stats=None, node_boxes=None)
 
 
 # --------------------------------------------------------------------------- unit tests
@@ -352,7 +352,7 @@ def test_f24_quantisation_kernel_matches_numformats():
     special = np.array([0.0, -0.0, 1.0, -1.0, 2.0**-62, -(2.0**-62), 2.0**-63, 2.0**65,
                         -(2.0**65), 2.0**64 * 1.99, 1e-45, 0.1, 1e5 + 0.3], F32)
     x = np.concatenate([x, special])
-    np.testing.assert_array_equal(kd._f24q_array(x).view(np.uint32),
+    np.testing.assert_array_equal(bounds.f24q_array(x).view(np.uint32),
                                   f24_quantize_array(x).view(np.uint32))
 
 
@@ -383,7 +383,7 @@ def test_axis_order_2_5():
              (2, 1, 3): (2, 0, 1), (1, 2, 3): (2, 1, 0), (1, 1, 1): (2, 1, 0),
              (3, 3, 1): (1, 0, 2), (1, 3, 3): (2, 1, 0)}
     for ext, order in cases.items():
-        assert kd._axis_order(*map(F32, ext)) == order == axis_order(ext)
+        assert cost.axis_order(*map(F32, ext)) == order == axis_order(ext)
 
 
 def test_input_validation_and_empty():
@@ -428,7 +428,7 @@ def bounds_strategy(max_n=24):
                 if draw(st.booleans()):
                     y = x                                                  # planar
                 lo[t, a], hi[t, a] = min(x, y) * scale + off, max(x, y) * scale + off
-        lo, hi = kd._quantise_bits(lo), kd._quantise_bits(hi)
+        lo, hi = bounds.quantise_bits(lo), bounds.quantise_bits(hi)
         # node box: the padded scene box or a sub-box cutting through the triangles
         box_kind = draw(st.integers(0, 2))
         if box_kind == 0:
@@ -693,9 +693,9 @@ def test_build_is_deterministic():
 
 def test_result_does_not_depend_on_the_thread_count(monkeypatch):
     v = clustered_scene(6000, seed=51)
-    monkeypatch.setattr(kd, "THREADS", 1)
+    monkeypatch.setattr(jobs, "THREADS", 1)
     one = build_kdtree(v)
-    monkeypatch.setattr(kd, "THREADS", 3)
+    monkeypatch.setattr(jobs, "THREADS", 3)
     three = build_kdtree(v)
     np.testing.assert_array_equal(one.nodes, three.nodes)
     np.testing.assert_array_equal(one.lists, three.lists)
@@ -706,8 +706,8 @@ def test_binned_counts_of_a_large_node_match_the_literal_rules():
     # The histogram counting (plane estimate + exact fix-up) against the 2.6 rules, vectorised.
     n = 20000
     rng = np.random.default_rng(61)
-    lo = kd._quantise_bits(rng.integers(0, 17, (n, 3)).astype(F32))
-    hi = kd._quantise_bits(lo + rng.integers(0, 3, (n, 3)).astype(F32))
+    lo = bounds.quantise_bits(rng.integers(0, 17, (n, 3)).astype(F32))
+    hi = bounds.quantise_bits(lo + rng.integers(0, 3, (n, 3)).astype(F32))
     bmin, bmax = np.zeros(3, F32), np.full(3, 16, F32)
     ch = choose_split_binned(lo, hi, bmin, bmax)
     for a in range(3):

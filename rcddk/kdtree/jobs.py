@@ -1,0 +1,121 @@
+"""The exact-sweep subtrees (docs/kdtree.md, step 2.7) and the thread pool that builds them.
+
+The jobs of the upper builder are independent of each other; contiguous ranges of them run
+on a thread pool while the numba worker releases the GIL. No numba ``prange``: its OpenMP
+workers spin after a parallel region and compete with the job threads on a small shared
+machine. The output is identical for any thread count.
+"""
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from numba import njit
+
+from rchal.spec.records import AXIS_LEAF
+
+from .cost import MAX_LEAF, MAX_TDN
+from .exact import choose_exact, classify_exact, leaf_triangles, sort_events, split_events
+from .stack import INDEX, grow, new_nodes, new_stack, no_progress, open_node, push_children, trim_nodes
+
+THREADS = max(1, min(4, os.cpu_count() or 1))
+"""Threads for the exact subtrees (numba nogil); the result does not depend on it."""
+
+
+@njit(cache=True, nogil=True)
+def exact_jobs(lo, hi, flo, fhi, okl, okh, klo, khi, job_ids, job_off, job_n, job_box, j0, j1):
+    """Exact-sweep subtrees of jobs j0..j1-1, each in pre-order from local index 0.
+
+    Per job: events sorted once; each node's three event lists are a block of 6n event ids
+    on a LIFO buffer, children written above the parent (right block, then left block),
+    filtered in order from the parent's lists. Index fields are job-local (right child =
+    local node index, leaf = local list index). Returns the nodes of all jobs concatenated,
+    the lists, per-job node and list counts, and the number of guard leaves.
+    """
+    n_tri = lo.shape[1]
+    nodes = new_nodes()
+    lists = np.empty(64, np.int32)
+    jn_nodes = np.zeros(j1 - j0, np.int64)
+    jn_lists = np.zeros(j1 - j0, np.int64)
+    n_nodes = 0
+    n_list = 0
+    guard = 0
+
+    eseg = np.empty(6 * MAX_TDN * 16, np.int32)
+    side = np.zeros(max(1, n_tri), np.uint8)
+    axis_cost = np.empty(3, np.float32)
+    axis_pos = np.empty(3, np.float32)
+
+    for j in range(j0, j1):
+        node_base = n_nodes
+        list_base = n_list
+        n0 = job_n[j]
+        ids0 = job_ids[job_off[j]:job_off[j] + n0]
+        eseg = grow(eseg, 6 * n0)
+        sort_events(klo, khi, flo, fhi, ids0, n0, eseg, 0)
+        stack = new_stack(n0, job_box[j])
+        sp = 1
+        while sp > 0:
+            sp -= 1
+            cur = n_nodes
+            off, n, depth, box, nodes = open_node(stack, sp, nodes, cur, node_base)
+            axis, split, ints, _ = nodes
+            n_nodes += 1
+            a = -1
+            if n > MAX_LEAF:
+                a, p, f, ts, is_end, snl, snr, c = choose_exact(lo, hi, flo, fhi, okl, okh, eseg,
+                                                                off, n, box, axis_cost, axis_pos)
+            if a >= 0:
+                EVa = eseg[off + 2 * a * n: off + 2 * (a + 1) * n]
+                nl, nr = classify_exact(lo[a], hi[a], flo[a], fhi[a], EVa, n, p, f, ts,
+                                        is_end, snl, snr, side)
+                if no_progress(box, a, p, n, nl, nr):
+                    a = -1
+                    guard += 1
+            if a < 0:
+                lists = grow(lists, n_list + n)
+                leaf_triangles(eseg, off, n, lists, n_list)
+                axis[cur] = AXIS_LEAF
+                ints[cur, INDEX] = n_list - list_base
+                n_list += n
+                continue
+            axis[cur] = a
+            split[cur] = p
+            top = off + 6 * n
+            eseg = grow(eseg, top + 6 * (nl + nr) + 1)
+            split_events(eseg, off, n, top, nl, nr, side)
+            stack, sp = push_children(stack, sp, cur, depth, box, a, p, top, nr, top + 6 * nr, nl)
+        jn_nodes[j - j0] = n_nodes - node_base
+        jn_lists[j - j0] = n_list - list_base
+    return trim_nodes(nodes, n_nodes), lists[:n_list].copy(), jn_nodes, jn_lists, guard
+
+
+_EXECUTOR: ThreadPoolExecutor | None = None
+_EXECUTOR_THREADS = 0
+
+
+def run_jobs(args: tuple) -> list[tuple]:
+    """Build the exact subtrees of exact_jobs' arguments args (without j0, j1).
+
+    Contiguous job ranges of about equal triangle counts (four per thread, so a thread
+    slowed down by other load does not hold up the rest) run on a thread pool of THREADS
+    threads; returns exact_jobs' results in job order.
+    """
+    job_n = args[10]
+    n_jobs = len(job_n)
+    threads = max(1, int(THREADS))
+    if threads == 1 or n_jobs < 2:
+        return [exact_jobs(*args, 0, n_jobs)]
+    pieces = min(n_jobs, 4 * threads)
+    cum = np.cumsum(job_n)
+    cuts = [0] + [int(np.searchsorted(cum, cum[-1] * w / pieces)) for w in range(1, pieces)] + [n_jobs]
+    ranges = [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+    global _EXECUTOR, _EXECUTOR_THREADS
+    if _EXECUTOR is None or _EXECUTOR_THREADS != threads:
+        if _EXECUTOR is not None:
+            _EXECUTOR.shutdown(wait=False)
+        _EXECUTOR = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="kdtree")
+        _EXECUTOR_THREADS = threads
+    futures = [_EXECUTOR.submit(exact_jobs, *args, a, b) for a, b in ranges]
+    return [f.result() for f in futures]

@@ -1,0 +1,117 @@
+"""Depth-first node emission with an explicit work stack, shared by both builders.
+
+A builder pops a work item (triangle segment, count, depth, box, parent to patch), records
+it as the next node, and for a split pushes the right child and then the left child, so
+the left child is popped next and becomes node n + 1; the right child's index is patched
+into its parent's index field when the right child is popped (docs/kdtree.md, step 2.8).
+
+Nodes: a tuple (axis uint8, split float32, ints (M, 3) int64, box (M, 6) float32) with
+ints columns INDEX (right child or list start), COUNT (triangles) and DEPTH (root = 0).
+Work stack: a tuple (ints (S, 4) int64: segment offset, count, parent to patch or -1,
+depth; box (S, 6) float32). All arrays grow on demand (numba, no Python objects).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+INDEX, COUNT, DEPTH = 0, 1, 2
+
+
+@njit(cache=True)
+def grow(a, need):
+    """a itself if it has at least `need` rows, else a copy with max(need, 2 len) rows."""
+    if need <= a.shape[0]:
+        return a
+    b = np.empty((max(need, 2 * a.shape[0]),) + a.shape[1:], a.dtype)
+    b[:a.shape[0]] = a
+    return b
+
+
+@njit(cache=True)
+def new_nodes():
+    """An empty node store (see the module docstring)."""
+    return (np.empty(64, np.uint8), np.zeros(64, np.float32), np.zeros((64, 3), np.int64),
+            np.empty((64, 6), np.float32))
+
+
+@njit(cache=True)
+def trim_nodes(nodes, m):
+    """Copies of the first m nodes of a node store."""
+    axis, split, ints, box = nodes
+    return axis[:m].copy(), split[:m].copy(), ints[:m].copy(), box[:m].copy()
+
+
+@njit(cache=True)
+def new_stack(n, box):
+    """A work stack holding the root item: segment offset 0, n triangles, the given box."""
+    s_int = np.empty((64, 4), np.int64)
+    s_box = np.empty((64, 6), np.float32)
+    s_int[0, 0] = 0
+    s_int[0, 1] = n
+    s_int[0, 2] = -1
+    s_int[0, 3] = 0
+    s_box[0] = box
+    return s_int, s_box
+
+
+@njit(cache=True)
+def open_node(stack, sp, nodes, cur, base):
+    """Record work item sp as node cur; its parent's right-child field gets cur - base.
+
+    Returns (segment offset, count, depth, box copy, nodes); the node's axis and index
+    are for the caller to set.
+    """
+    s_int, s_box = stack
+    axis, split, ints, boxes = nodes
+    if cur >= axis.shape[0]:
+        axis = grow(axis, cur + 1)
+        split = grow(split, cur + 1)
+        ints = grow(ints, cur + 1)
+        boxes = grow(boxes, cur + 1)
+    off = s_int[sp, 0]
+    n = s_int[sp, 1]
+    patch = s_int[sp, 2]
+    depth = s_int[sp, 3]
+    if patch >= 0:
+        ints[patch, INDEX] = cur - base
+    box = s_box[sp].copy()
+    boxes[cur] = box
+    split[cur] = 0
+    ints[cur, COUNT] = n
+    ints[cur, DEPTH] = depth
+    return off, n, depth, box, (axis, split, ints, boxes)
+
+
+@njit(cache=True)
+def no_progress(box, a, p, n, nl, nr):
+    """True if a split at p on axis a gives a child equal to the node in count and box.
+
+    The split choosers only take planes strictly inside the box, so this second line of
+    defence against endless splitting never fires (counted in stats.guard_leaves).
+    """
+    return (nl == n and p == box[3 + a]) or (nr == n and p == box[a])
+
+
+@njit(cache=True)
+def push_children(stack, sp, parent, depth, box, a, p, off_r, nr, off_l, nl):
+    """Push the right child (patching `parent`) and then the left child of a split at p.
+
+    The children's boxes are the parent's box cut at p on axis a. Returns (stack, sp).
+    """
+    s_int, s_box = stack
+    s_int = grow(s_int, sp + 2)
+    s_box = grow(s_box, sp + 2)
+    s_int[sp, 0] = off_r
+    s_int[sp, 1] = nr
+    s_int[sp, 2] = parent
+    s_int[sp, 3] = depth + 1
+    s_box[sp] = box
+    s_box[sp, a] = p
+    s_int[sp + 1, 0] = off_l
+    s_int[sp + 1, 1] = nl
+    s_int[sp + 1, 2] = -1
+    s_int[sp + 1, 3] = depth + 1
+    s_box[sp + 1] = box
+    s_box[sp + 1, 3 + a] = p
+    return (s_int, s_box), sp + 2
