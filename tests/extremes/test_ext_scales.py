@@ -71,7 +71,7 @@ at 1e4, 18.2 / 15.8 at 1e5): documented, not the bound."""
 def test_offsets(variant, off):
     """Bound: f32 and f64 meet BOUND_PSNR / BOUND_SHARE at 1e3 units from the origin, and the
     weaker OFFSET_BOUND beyond. Two limits that are not the arithmetic's: the kd-tree is built
-    on f24-truncated triangle bounds with f24 split planes (rcddk/kdtree.py, the vendor's
+    on f24-truncated triangle bounds with f24 split planes (rcddk/kdtree/, the vendor's
     builder, shared by every variant), so a triangle may be left out of a leaf it pokes into
     by less than one f24 step -- 0.125 at 1e4, 1.0 at 1e5 --, and at 1e5 float32 itself holds
     a position to 0.008 and the Wald coefficients of these 0.15-unit triangles (around 7e5)
