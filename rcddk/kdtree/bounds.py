@@ -142,21 +142,21 @@ def bounds_kernel(v):
             x0 = v[i, 0, a]
             x1 = v[i, 1, a]
             x2 = v[i, 2, a]
-            l = x0
+            low = x0
             h = x0
-            if x1 < l:
-                l = x1
-            if x2 < l:
-                l = x2
+            if x1 < low:
+                low = x1
+            if x2 < low:
+                low = x2
             if x1 > h:
                 h = x1
             if x2 > h:
                 h = x2
-            if l < smin[a]:
-                smin[a] = l
+            if low < smin[a]:
+                smin[a] = low
             if h > smax[a]:
                 smax[a] = h
-            lo[a, i] = l
+            lo[a, i] = low
             hi[a, i] = h
             bl = lob[a, i] & QMASK
             bh = hib[a, i] & QMASK

@@ -157,7 +157,8 @@ def _radix_events(kpos_s, flag_s, kpos_e, flag_e, ids, n, out, base, a, b, hist)
         t = ids[k]
         tt = np.uint64(2 * t)
         a[2 * k] = (((np.uint64(kpos_s[t]) << np.uint64(2)) | np.uint64(flag_s[t])) << np.uint64(30)) | tt
-        a[2 * k + 1] = (((np.uint64(kpos_e[t]) << np.uint64(2)) | np.uint64(flag_e[t])) << np.uint64(30)) | (tt + np.uint64(1))
+        end_key = ((np.uint64(kpos_e[t]) << np.uint64(2)) | np.uint64(flag_e[t])) << np.uint64(30)
+        a[2 * k + 1] = end_key | (tt + np.uint64(1))
     m = 2 * n
     hist[:, :] = 0
     for k in range(m):

@@ -64,7 +64,6 @@ def check_tree(tree, verts, rederive=True):
     walk = list(walk_kdtree(tree.nodes, tree.box_min, tree.box_max, ns))
     m = len(walk)
     assert m == len(tree.nodes)
-    f = KD_NODE.unpack(tree.nodes)
     pos = ls
     leaf_sets = {}
     for k, (idx, bmin, bmax, a, val, index) in enumerate(walk):
@@ -217,15 +216,15 @@ def brute_binned(lo, hi, bmin, bmax, counts=None):
             p = q[i - 1]
             nl = nr = 0
             for t in range(n):
-                l, h = lo[t, a], hi[t, a]
-                if h < p or (h == p and l < p):
+                lo_t, h = lo[t, a], hi[t, a]
+                if h < p or (h == p and lo_t < p):
                     nl += 1
-                elif l == h == p:
+                elif lo_t == h == p:
                     if i <= 8:
                         nl += 1
                     else:
                         nr += 1
-                elif l < p < h:
+                elif lo_t < p < h:
                     nl += 1
                     nr += 1
                 else:
@@ -282,7 +281,7 @@ def brute_exact(lo, hi, bmin, bmax):
             return None
         ev = exact_events(lo, hi, a)
         best, best_p = c_leaf, None
-        for k, (p, kind) in enumerate(ev):
+        for k, (p, _kind) in enumerate(ev):
             p = F32(p)
             if p >= bmax[a]:
                 break
@@ -714,10 +713,10 @@ def test_binned_counts_of_a_large_node_match_the_literal_rules():
         if np.isnan(ch.axis_cost[a]) and not np.any(ch.counts[a]):
             continue
         q = np.arange(1, 16, dtype=F32)
-        l, h = lo[:, a][:, None], hi[:, a][:, None]
-        left = (h < q) | ((h == q) & (l < q)) | ((l == h) & (l == q) & (np.arange(1, 16) <= 8))
-        right = ((l == h) & (l == q) & (np.arange(1, 16) > 8)) | ((l < q) & (q < h)) | \
-            ((l >= q) & ~((l == h) & (l == q)))
-        both = (l < q) & (q < h)
+        lo_q, h = lo[:, a][:, None], hi[:, a][:, None]
+        left = (h < q) | ((h == q) & (lo_q < q)) | ((lo_q == h) & (lo_q == q) & (np.arange(1, 16) <= 8))
+        right = ((lo_q == h) & (lo_q == q) & (np.arange(1, 16) > 8)) | ((lo_q < q) & (q < h)) | \
+            ((lo_q >= q) & ~((lo_q == h) & (lo_q == q)))
+        both = (lo_q < q) & (q < h)
         np.testing.assert_array_equal(ch.counts[a][:, 0], (left | both).sum(axis=0))
         np.testing.assert_array_equal(ch.counts[a][:, 1], right.sum(axis=0))
