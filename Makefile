@@ -6,17 +6,17 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 ORACLE_STAMP := $(VENV)/.oracle-deps
 LINT_STAMP := $(VENV)/.lint-deps
-# numba's cache notices a change to the file of a jitted function but not to the files of
-# the functions it calls, so the cache folder is keyed by a hash of every jitted source.
-JIT_HASH := $(shell cat rcdevice_sim/*.py rcdevice_sim/units/*.py rcddk/kdtree/*.py 2>/dev/null | cksum | cut -d" " -f1)
-export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache/$(JIT_HASH)
+# The numba cache folder is the SDK's own choice (rcsdk/jitcache.py: keyed by a hash of the
+# jitted sources, in ~/.cache/rcsdk/numba), shared by make, the tests, the benches and a
+# user's scripts; NUMBA_CACHE_DIR in the environment overrides it.
+FAST := not slow and not oracle and not e2e
 
-.PHONY: demo test lint venv oracle-deps golden golden-streams clean
+.PHONY: demo test check soak warmup lint venv oracle-deps golden golden-streams clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test]'
+	$(PY) -m pip install -q -e '.[test,demo]'
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -43,6 +43,18 @@ lint: $(LINT_STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m mypy
 
+# The fast subset (no cold compile, no oracle, no server processes): under a minute warm.
+check: $(STAMP)
+	$(PY) -m pytest -m "$(FAST)"
+
+# The long versions of the fuzz and stress tests (RCSDK_SOAK=1 makes them run long).
+soak: $(STAMP)
+	RCSDK_SOAK=1 $(PY) -m pytest -m soak
+
+# Compile the kernels of every variant ahead, two processes at a time.
+warmup: $(STAMP)
+	$(PY) -m rcdevice_sim warmup --precision f24 f64 f24x
+
 # Regenerate the golden images of tests/golden/ (look at them before committing).
 golden: $(STAMP)
 	$(PY) -m examples.make_golden
@@ -52,4 +64,4 @@ golden-streams: $(STAMP)
 	$(PY) tests/streams/golden_streams.py
 
 clean:
-	rm -rf $(VENV) .numba_cache out .pytest_cache .hypothesis
+	rm -rf $(VENV) out .pytest_cache .hypothesis

@@ -5,7 +5,7 @@ cache, each in a fresh interpreter) and, for 10k, 64k and 256k triangles of two 
 (random small triangles in a box, a tessellated bumpy sphere), the best build time of a
 few runs (compile excluded) with the tree statistics.
 
-    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python bench/kdtree_build.py [--runs 5]
+    .venv/bin/python bench/kdtree_build.py [--runs 5]
 
 Target: 64k triangles in <= 100 ms on a 2-core machine.
 """

@@ -13,8 +13,7 @@ Measured, in one run:
 The pty is not rate-limited like a real line: a real 3 Mbaud UART moves 0.29 MiB/s, so the
 table also gives the line-rate bound of one frame on such a line.
 
-    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.links \
-        [--mib 16] [--frames 7] [--repeats 3] [--quick]
+    .venv/bin/python -m bench.links [--mib 16] [--frames 7] [--repeats 3] [--quick]
 """
 from __future__ import annotations
 

@@ -21,7 +21,7 @@ matplotlib (the ``bench`` extra; without it the tables come alone); ``--docs`` a
 tables into docs/precision.md (between its bench markers) and copies the plot to
 docs/precision.png.
 
-    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.precision [--size 800x480]
+    .venv/bin/python -m bench.precision [--size 800x480]
         [--frames 4] [--only NAME ...] [--quick] [--docs]
 """
 from __future__ import annotations

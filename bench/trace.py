@@ -15,7 +15,7 @@ only, lighting off (the default light, shadows off, no secondary rays). Measured
 The kd tree is the driver's (rcddk.kdtree.build_kdtree, the SAH builder). Every rate is the
 best of several frames (the box may be shared: the load average is printed with the table).
 
-    NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.trace [--quick]
+    .venv/bin/python -m bench.trace [--quick]
 
 The figures, dated, with the load they were taken under: docs/performance.md.
 """

@@ -1,5 +1,6 @@
 """The layer rule (DESIGN.md 1): imports go downward only; the device sees only rchal.spec (the
-register map) and rchal.wire (the link's wire contract)."""
+register map) and rchal.wire (the link's wire contract); the support package rcsdk (below
+every layer, importable by each) imports none of them."""
 import ast
 import pathlib
 
@@ -8,6 +9,7 @@ FORBIDDEN = {
     "rchal": ("rcapi", "rcddk", "rcdevice_sim"),
     "rcddk": ("rcapi", "rcdevice_sim"),
     "rcdevice_sim": ("rcapi", "rcddk"),
+    "rcsdk": ("rcapi", "rcddk", "rchal", "rcdevice_sim"),
 }
 DEVICE_MAY_IMPORT = ("rchal.spec", "rchal.wire")
 

@@ -112,7 +112,6 @@ class Server:
 
     def __init__(self, *args: str) -> None:
         env = dict(os.environ, PYTHONUNBUFFERED="1")
-        env.setdefault("NUMBA_CACHE_DIR", os.path.join(ROOT, ".numba_cache"))
         self.proc = subprocess.Popen([sys.executable, "-m", "rcdevice_sim", "serve", *args], cwd=ROOT,
                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.log: list[str] = []

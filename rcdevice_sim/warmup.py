@@ -1,0 +1,221 @@
+"""``python -m rcdevice_sim warmup [--precision f24 f64 ...]``: compile the kernels ahead.
+
+A cold start compiles the device kernels (per float type, per f24x switch, with and without
+the texture unit: ``kernel_sets``) and the kd-tree builder; this command does it before the
+first frame needs them, into the SDK's cache folder (``rcsdk.jitcache``), showing the
+compile line of ``rcsdk.jitnotice``. Each set compiles in its own process, two at a time
+(the machine class has 2 cores and numba compiles on one).
+
+The device kernels compile on a frame of an empty scene (a one-leaf tree, no primitive) at
+16 x 16 pixels, with ``SIMX.force_full`` set for the texture unit: numba compiles a
+function whole whatever the data, and the frame goes through ``Device.run_frame``, so the
+argument types are those of every real frame. Other packages add their own warmups to the
+``rcsdk.warmup`` entry point group (rcddk: the kd-tree builder), found without importing
+them, as the ``inproc://`` transport finds the device.
+
+Also the describer of the compile line for the device kernels (``describe_kernels``).
+"""
+from __future__ import annotations
+
+import argparse
+import inspect
+import subprocess
+import sys
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from importlib.metadata import entry_points
+
+import numpy as np
+
+from rchal.spec.records import KD_NODE
+from rchal.spec.registers import AST, CONFIG, CONTROL, SIMX, VARIANTS
+
+WARM_SIZE = 16
+WARM_MEMORY = 1 << 20
+FB_ADDRESS = 0x10000
+ENTRY_POINTS = "rcsdk.warmup"
+JOBS = 2
+TICK_S = 1.0
+COMPILED = "compiled"
+TIMEOUT_S = 1800
+"""One compile takes minutes on a busy 2-core machine; a hung child must still end."""
+
+
+def kernel_sets(precisions) -> list[tuple[str, bool]]:
+    """The distinct (variant, texture unit) kernel sets the precisions need (f24 and f32 run
+    the same float32 kernels, so one of them stands for both)."""
+    from .device import VARIANT_MODES
+
+    seen, out = set(), []
+    for p in precisions:
+        if p not in VARIANTS:
+            raise ValueError(f"precision {p!r}: expected one of {', '.join(VARIANTS)}")
+        ft, fx, _ = VARIANT_MODES[VARIANTS.index(p)]
+        for tex in (False, True):
+            key = (np.dtype(ft), fx, tex)
+            if key not in seen:
+                seen.add(key)
+                out.append((p, tex))
+    return out
+
+
+def warm_frame(precision: str, texture: bool) -> None:
+    """Render one frame of an empty scene on a fresh device (compiles its kernels)."""
+    from .device import Device
+
+    dev = Device(memory_bytes=WARM_MEMORY, precision=precision)
+    regs = dev.regs
+    for name, value in (("width", WARM_SIZE), ("height", WARM_SIZE), ("fb_stride", WARM_SIZE)):
+        regs.set(CONTROL, name, value)
+    regs.set(CONFIG, "framebuffer_0", FB_ADDRESS)
+    regs.set(AST, "def_list_num", 1)
+    regs.set(SIMX, "force_full", int(texture))
+    dev.mem_write(0, KD_NODE.pack(axis=3).reshape(-1).view(np.uint8))
+    dev.run_frame()
+    err = regs.get(SIMX, "error_code")
+    if err:
+        raise RuntimeError(f"warmup frame for {precision} ended with SIMX.error_code {err} "
+                           f"at {regs.get(SIMX, 'error_address'):#x}")
+
+
+def describe_kernels(dispatcher, args: tuple) -> str:
+    """The compile line's name for a device kernel: its variants and texture unit, read off
+    the argument types (the float type of the arrays, the type of ``fx`` and ``tex``)."""
+    from numba.core import types
+    from .device import VARIANT_MODES
+
+    flat, stack = [], list(args)
+    while stack:
+        t = stack.pop()
+        if isinstance(t, types.BaseTuple):
+            stack.extend(t.types)
+        else:
+            flat.append(t)
+    floats = {np.dtype(str(t.dtype)) for t in flat
+              if isinstance(t, types.Array) and isinstance(t.dtype, types.Float)}
+    try:
+        params = list(inspect.signature(dispatcher.py_func).parameters)
+    except (TypeError, ValueError):
+        params = []
+    switch = {p: args[params.index(p)] for p in ("fx", "tex") if p in params[:len(args)]}
+    text = "the device kernels"
+    if len(floats) == 1 and "fx" in switch:
+        fx_on = isinstance(switch["fx"], types.Integer)
+        names = [VARIANTS[k] for k, (ft, fx, _) in VARIANT_MODES.items()
+                 if np.dtype(ft) in floats and (fx is not None) == fx_on]
+        text += " for " + " and ".join(names)
+    if "tex" in switch and isinstance(switch["tex"], types.Integer):
+        text += " with the texture unit"
+    return text
+
+
+def _child(spec: str) -> int:
+    """One warmup in this process; prints COMPILED when numba compiled anything."""
+    from rcsdk.jitnotice import CompileCounter
+
+    with CompileCounter() as counter:
+        if spec.startswith("device:"):
+            precision, tex = spec[len("device:"):].split(",")
+            warm_frame(precision, tex == "tex")
+        else:
+            _entry_points()[spec].load()()
+    if counter.compiles:
+        print(COMPILED)
+    return 0
+
+
+def _entry_points() -> dict:
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINTS)}
+
+
+def jobs(precisions, device_only: bool = False) -> list[str]:
+    """The child specs of a warmup: the kernel sets of ``precisions``, then the other
+    packages' warmups (unless ``device_only``)."""
+    specs = [f"device:{p},{'tex' if tex else 'notex'}" for p, tex in kernel_sets(precisions)]
+    if not device_only:
+        specs += sorted(_entry_points())
+    return specs
+
+
+def label(spec: str) -> str:
+    """What a child spec compiles, in the words of the compile line."""
+    if not spec.startswith("device:"):
+        return getattr(_entry_points()[spec].load(), "label", spec)
+    from .device import VARIANT_MODES
+
+    precision, tex = spec[len("device:"):].split(",")
+    ft, fx, _ = VARIANT_MODES[VARIANTS.index(precision)]
+    names = [VARIANTS[k] for k, (t, f, _) in VARIANT_MODES.items() if t == ft and f is fx]
+    return f"the device kernels for {' and '.join(names)}" + (
+        " with the texture unit" if tex == "tex" else "")
+
+
+def run(specs: list[str], parallel: int = JOBS, show=None) -> int:
+    """Run each spec in its own process, ``parallel`` at a time, under one updating line
+    (``show(text, final)``, default stderr) that names what is compiling; a line per
+    finished child. Returns the number of failed children."""
+    from numba.core import config
+    from rcsdk.jitnotice import terminal_writer
+
+    show = show if show is not None else terminal_writer()
+    running: dict[str, float] = {}
+    lock = threading.Lock()
+    done = threading.Event()
+    t0 = time.perf_counter()
+
+    def line() -> str:
+        names = ", ".join(label(s) for s in running)
+        return (f"compiling {names} (first run only, cached in {config.CACHE_DIR}) "
+                f"{time.perf_counter() - t0:.0f} s")
+
+    def one(spec: str) -> int:
+        with lock:
+            running[spec] = time.perf_counter()
+        try:
+            p = subprocess.run([sys.executable, "-m", "rcdevice_sim", "warmup", "--child", spec],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               timeout=TIMEOUT_S)
+            rc, out, err = p.returncode, p.stdout, p.stderr
+        except subprocess.TimeoutExpired:
+            rc, out, err = -1, "", f"no end after {TIMEOUT_S} s"
+        with lock:
+            dt = time.perf_counter() - running.pop(spec)
+            compiled = COMPILED in out
+            what = ("compiled" if compiled else "found in the cache") if rc == 0 else "FAILED"
+            show(f"{label(spec)}: {what} in {dt:.1f} s" + ("" if rc == 0 else f"\n{err.strip()}"), True)
+        return rc
+
+    def tick() -> None:
+        while not done.wait(TICK_S):
+            with lock:
+                if running:
+                    show(line(), False)
+
+    ticker = threading.Thread(target=tick, name="warmup-line", daemon=True)
+    ticker.start()
+    try:
+        with ThreadPoolExecutor(max_workers=max(1, parallel)) as pool:
+            codes = list(pool.map(one, specs))
+    finally:
+        done.set()
+        ticker.join()
+    return sum(rc != 0 for rc in codes)
+
+
+def main(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="python -m rcdevice_sim warmup", description=__doc__.splitlines()[0])
+    p.add_argument("--precision", nargs="+", default=["f24"], choices=VARIANTS,
+                   help="the variants to compile (default f24; f24 and f32 share kernels)")
+    p.add_argument("--device-only", action="store_true",
+                   help="only the device kernels, not the other packages' warmups")
+    p.add_argument("--jobs", type=int, default=JOBS, help=f"processes at a time (default {JOBS})")
+    p.add_argument("--child", help=argparse.SUPPRESS)
+    a = p.parse_args(argv)
+    if a.child:
+        return _child(a.child)
+    t0 = time.perf_counter()
+    failed = run(jobs(a.precision, a.device_only), a.jobs)
+    print(f"warmup done in {time.perf_counter() - t0:.1f} s" + (f", {failed} failed" if failed else ""),
+          file=sys.stderr)
+    return 1 if failed else 0
