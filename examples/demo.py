@@ -4,7 +4,8 @@ Each example runs in the framework's test mode (3 frames) at 800x480 and writes
 out/<example>_<frame>.png; the demo then writes out/contact_sheet.png (frame 0 of every
 example, labelled) and prints a table of the triangles and the frame times, the total
 time and the time of the first frame (which includes compiling or loading the numba
-kernels of the kd-tree builder and of the device).
+kernels of the kd-tree builder and of the device). The frames' progress is a tqdm bar; while
+kernels compile, the bar's line says so (rcsdk.jitnotice).
 
     python -m examples.demo [--size 800x480] [--out out] [--device URL] [--only NAME ...]
 
@@ -23,49 +24,33 @@ import sys
 import time
 
 import numpy as np
+from tqdm import tqdm
 
 from . import EXAMPLES, example_class
 
-BAR = 30
+def compile_line(bar):
+    """``show(text, final)`` of the compile line (rcsdk.jitnotice) for a tqdm bar: the bar's
+    description while the kernels compile, a line above the bar when they are done; where
+    the bar is off (not a terminal) the plain stderr line."""
+    from rcsdk.jitnotice import terminal_writer
 
+    plain = terminal_writer(sys.stderr)
+    label = {"name": ""}
 
-class Progress:
-    """A plain-text progress bar over the frames of all examples (no dependency)."""
-
-    def __init__(self, total: int, stream=None) -> None:
-        self.total, self.done = total, 0
-        self.stream = stream if stream is not None else sys.stdout
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.t0 = time.perf_counter()
-        self.label = ""
-
-    def line(self) -> str:
-        n = BAR * self.done // max(self.total, 1)
-        return (f"[{'#' * n}{'.' * (BAR - n)}] {self.done:3d}/{self.total} frames "
-                f"{time.perf_counter() - self.t0:6.1f} s  {self.label}")
-
-    def show(self, label: str | None = None) -> None:
-        """Redraw the bar (on a terminal) or print it (elsewhere, once per label)."""
-        if label is not None:
-            self.label = label
-        if self.tty:
-            self.stream.write("\r" + self.line().ljust(100)[:100])
-        elif label is not None:
-            self.stream.write(self.line() + "\n")
-        self.stream.flush()
-
-    def step(self) -> None:
-        self.done += 1
-        self.show()
-
-    def close(self) -> None:
-        self.label = "done"
-        if self.tty:
-            self.show()
-            self.stream.write("\n")
+    def show(text: str, final: bool) -> None:
+        if bar.disable:
+            plain(text, final)
+        elif final:
+            bar.set_description_str(label["name"])
+            bar.write(text, file=bar.fp)
         else:
-            self.stream.write(self.line() + "\n")
-        self.stream.flush()
+            bar.set_description_str(text)
+
+    def example(name: str) -> None:
+        label["name"] = name
+        bar.set_description_str(name)
+
+    return show, example
 
 
 def contact_sheet(images: list[tuple[str, np.ndarray]], columns: int = 4, width: int = 266):
@@ -137,17 +122,18 @@ def main(argv: list[str] | None = None):
     print(f"rendering {len(names)} examples of the Programming Guide, 3 frames each at "
           f"{width}x{height} on {device} into {a.out}/")
     t0 = time.perf_counter()
-    bar = Progress(3 * len(names))
     runs, first = [], None
-    for name in names:
-        bar.show(name)
-        app = example_class(name)(width=width, height=height)
-        run = app.run(out_dir=a.out, device=a.device, progress=lambda f: bar.step(),
-                      log=lambda msg: print(msg, file=sys.stderr))
-        runs.append(run)
-        if first is None and run.frames:
-            first = run.init + run.frames[0].total
-    bar.close()
+    with tqdm(total=3 * len(names), unit="frame", file=sys.stderr, disable=None,
+              dynamic_ncols=True) as bar:
+        show, example = compile_line(bar)
+        for name in names:
+            example(name)
+            app = example_class(name)(width=width, height=height)
+            run = app.run(out_dir=a.out, device=a.device, progress=lambda f: bar.update(),
+                          log=lambda msg: bar.write(msg, file=sys.stderr), compile_line=show)
+            runs.append(run)
+            if first is None and run.frames:
+                first = run.init + run.frames[0].total
     sheet = contact_sheet([(r.name, r.frames[0].image) for r in runs if r.frames])
     os.makedirs(a.out, exist_ok=True)
     sheet_path = os.path.join(a.out, "contact_sheet.png")

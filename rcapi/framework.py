@@ -37,6 +37,9 @@ then reads the frame back (``rcReadPixels``), records its times and triangle cou
   kd-tree build and encoding, memory and register writes, device render, framebuffer
   read); ``pixels`` = rcReadPixels; ``total`` = all of them (not the PNG write).
   ``RunLog.init`` holds ``on_initialize`` (texture uploads, the static tree build).
+* **Compile line**: while the numba kernels of the kd-tree builder or the device compile
+  (a cold cache, a new precision or unit set), one updating line on stderr says so
+  (``rcsdk.jitnotice``); ``compile_line`` of ``run`` replaces its output or turns it off.
 * An API error (``rcGetError() != RC_NO_ERROR``) after ``on_initialize`` or a frame stops
   the run with ``RCFrameworkError`` naming the error and its reason (``strict=False`` only
   prints it), so a port that makes a wrong call does not pass unnoticed.
@@ -50,6 +53,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from rcsdk.jitnotice import CompileNotice
 
 from .constants import RC_NO_ERROR, RC_RGB, RC_UNSIGNED_BYTE
 from .context import Context
@@ -238,14 +243,21 @@ class RCFramework:
     # the loop
     def run(self, frames: int | None = None, out_dir: str | None = "out", device: str | None = None,
             window: bool = False, keep_images: bool = True, strict: bool = True,
-            log=None, progress=None) -> RunLog:
+            log=None, progress=None, compile_line=None) -> RunLog:
         """Initialise, draw frames, release; returns the RunLog.
 
         ``frames=None`` is the test mode (3 frames, ``is_test_mode()`` True); ``frames=N``
         draws at most N frames with the test mode off. ``out_dir=None`` writes no PNG.
         ``log`` is a callable for messages (default: print to stderr); ``progress(frame_log)``
-        is called after each frame.
+        is called after each frame. ``compile_line``: None shows the compile line on stderr,
+        False shows none, a callable ``show(text, final)`` gets it (``rcsdk.jitnotice``).
         """
+        if compile_line is False:
+            return self._run(frames, out_dir, device, window, keep_images, strict, log, progress)
+        with CompileNotice(compile_line):
+            return self._run(frames, out_dir, device, window, keep_images, strict, log, progress)
+
+    def _run(self, frames, out_dir, device, window, keep_images, strict, log, progress) -> RunLog:
         say = log if log is not None else (lambda msg: print(msg, file=sys.stderr))
         self._test_mode = frames is None
         limit = TEST_MODE_FRAMES if frames is None else int(frames)

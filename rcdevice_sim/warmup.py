@@ -111,7 +111,8 @@ def describe_kernels(dispatcher, args: tuple) -> str:
 
 
 def _child(spec: str) -> int:
-    """One warmup in this process; prints COMPILED when numba compiled anything."""
+    """One warmup in this process; prints COMPILED when numba compiled anything, and the
+    process's CPU seconds (the compile's cost whatever the load of the machine)."""
     from rcsdk.jitnotice import CompileCounter
 
     with CompileCounter() as counter:
@@ -120,8 +121,7 @@ def _child(spec: str) -> int:
             warm_frame(precision, tex == "tex")
         else:
             _entry_points()[spec].load()()
-    if counter.compiles:
-        print(COMPILED)
+    print(f"{COMPILED if counter.compiles else 'cached'} {time.process_time():.1f}")
     return 0
 
 
@@ -181,9 +181,10 @@ def run(specs: list[str], parallel: int = JOBS, show=None) -> int:
             rc, out, err = -1, "", f"no end after {TIMEOUT_S} s"
         with lock:
             dt = time.perf_counter() - running.pop(spec)
-            compiled = COMPILED in out
-            what = ("compiled" if compiled else "found in the cache") if rc == 0 else "FAILED"
-            show(f"{label(spec)}: {what} in {dt:.1f} s" + ("" if rc == 0 else f"\n{err.strip()}"), True)
+            words = (out.split() or ["?", "?"])[-2:]
+            what = ("compiled" if words[0] == COMPILED else "found in the cache") if rc == 0 else "FAILED"
+            show(f"{label(spec)}: {what} in {dt:.1f} s (CPU {words[-1]} s)"
+                 + ("" if rc == 0 else f"\n{err.strip()}"), True)
         return rc
 
     def tick() -> None:
