@@ -3,8 +3,9 @@
 numba's cache notices a change to the file of a jitted function but not to the files of the
 functions it calls (a callee inlined from another module keeps the stale code), so the SDK
 keys its cache folder by a hash of every ``.py`` file of the packages that hold jitted code
-(``JIT_PACKAGES``, all their files whatever their layout): a changed byte in any of them is a
-new folder, and stale code never runs. ``make``, the tests, the benches and a user's scripts
+and of ``rchal.spec``, whose constants the kernels freeze in as they compile
+(``JIT_SOURCES``, all their files whatever their layout): a changed byte in any of them is
+a new folder, and stale code never runs. ``make``, the tests, the benches and a user's scripts
 all compute the same folder, so they share the compiled kernels.
 
 Where: ``$XDG_CACHE_HOME/rcsdk/numba/<key>`` (default ``~/.cache/rcsdk/numba/<key>``). A
@@ -27,8 +28,9 @@ import pathlib
 import tempfile
 from collections.abc import Mapping
 
-JIT_PACKAGES = ("rcdevice_sim", "rcddk")
-"""The packages whose sources key the cache (every jitted function lives in one of them)."""
+JIT_SOURCES = ("rcdevice_sim", "rcddk", "rchal/spec")
+"""The folders whose sources key the cache: every jitted function lives in the first two,
+and the register and record constants they compile in come from ``rchal.spec``."""
 ENV_OVERRIDE = "NUMBA_CACHE_DIR"
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 """The folder that holds the SDK's packages (installed side by side)."""
@@ -37,11 +39,11 @@ KEY_CHARS = 16
 _configured: pathlib.Path | None = None
 
 
-def source_key(root: pathlib.Path = ROOT, packages: tuple[str, ...] = JIT_PACKAGES) -> str:
-    """A hash of every ``.py`` file of ``packages`` under ``root`` (names and bytes)."""
+def source_key(root: pathlib.Path = ROOT, folders: tuple[str, ...] = JIT_SOURCES) -> str:
+    """A hash of every ``.py`` file of ``folders`` under ``root`` (names and bytes)."""
     h = hashlib.sha256()
-    for pkg in packages:
-        base = root / pkg
+    for folder in folders:
+        base = root / folder
         if not base.is_dir():
             raise FileNotFoundError(f"jit cache key: no package folder {base}")
         for path in sorted(base.rglob("*.py")):

@@ -33,6 +33,7 @@ from rchal.transport import LinkTimeout, TransportError
 from rchal.url import open_transport
 from rchal.wire.codec import Frame, Kind, Op, encode
 
+pytestmark = pytest.mark.e2e
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 URL_WAIT = 60.0
 """Seconds a server may take to print its URL (imports numba and the device model)."""

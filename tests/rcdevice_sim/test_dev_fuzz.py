@@ -13,13 +13,17 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 
 from rchal.spec.registers import AST, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION, SIMX, SIMX_ERRORS
 
 from devsim_helpers import device_hal
 
 MEM = 256 << 10
-FRAMES = 2000
+FRAMES = 400
+SOAK_FRAMES = 20_000
+"""``make test`` runs the first FRAMES frames of the sequence, ``make soak`` (RCSDK_SOAK=1)
+the first SOAK_FRAMES of the same sequence."""
 FRAME_LIMIT_S = 2.0
 
 
@@ -45,13 +49,14 @@ def _structured(rng):
     return words
 
 
-def test_random_images_and_registers_always_end_the_frame():
+@pytest.mark.soak
+def test_random_images_and_registers_always_end_the_frame(soak):
     rng = np.random.default_rng(20261214)
     dev, hal = device_hal()
     dev.__init__(memory_bytes=MEM)          # a small memory
     codes = {}
     worst = 0.0
-    for i in range(FRAMES):
+    for i in range(SOAK_FRAMES if soak else FRAMES):
         image = _structured(rng) if i % 2 else _words(rng, MEM // 4, 0.3)
         hal.write_mem(0, image)
         cfg = dict(node=0, primitive=int(rng.integers(0, 8)) * 0x2000, list=0x1000,

@@ -16,8 +16,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 @pytest.fixture
 def tree(tmp_path):
     """A copy of the jitted packages' sources (only the .py files count)."""
-    for pkg in jitcache.JIT_PACKAGES:
-        shutil.copytree(ROOT / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    for folder in jitcache.JIT_SOURCES:
+        shutil.copytree(ROOT / folder, tmp_path / folder, ignore=shutil.ignore_patterns("__pycache__"))
     return tmp_path
 
 
@@ -29,12 +29,12 @@ def test_key_is_the_sources(tree):
     assert jitcache.source_key(tree) == jitcache.source_key(ROOT)
 
 
-@pytest.mark.parametrize("pkg", jitcache.JIT_PACKAGES)
-def test_a_changed_byte_anywhere_is_a_new_folder(tree, pkg):
-    """A callee's file (not the jitted function's own) changed by one byte: a new key, so a
-    kernel inlined from it is never loaded stale."""
+@pytest.mark.parametrize("folder", jitcache.JIT_SOURCES)
+def test_a_changed_byte_anywhere_is_a_new_folder(tree, folder):
+    """A callee's file (not the jitted function's own), or a constant the kernels compile in,
+    changed by one byte: a new key, so a kernel is never loaded stale."""
     before = jitcache.source_key(tree)
-    victim = sorted((tree / pkg).rglob("*.py"))[-1]
+    victim = sorted((tree / folder).rglob("*.py"))[-1]
     data = bytearray(victim.read_bytes())
     data[len(data) // 2] ^= 0x01
     victim.write_bytes(bytes(data))

@@ -1,0 +1,37 @@
+"""Suite-wide pytest setup: markers by folder, and the ``soak`` switch.
+
+The numba cache folder needs nothing here: ``rcddk`` and ``rcdevice_sim`` choose it
+themselves (rcsdk/jitcache.py), for this process and for every subprocess a test starts.
+
+Markers (declared in pyproject.toml, ``--strict-markers``): ``oracle`` for every test under
+``tests/oracle/`` (Mesa's GL ES 1.1), given here by folder so that a new oracle test file
+cannot miss it; ``slow`` and ``e2e`` are set in the test files themselves. ``make check``
+runs ``-m "not slow and not oracle and not e2e"``.
+
+``soak`` (a fixture): True under ``RCSDK_SOAK=1`` (``make soak``): tests marked ``soak`` run
+their long version (more fuzz frames, more seeds) then.
+"""
+from __future__ import annotations
+
+import os
+import pathlib
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parent
+BY_FOLDER = {ROOT / "tests" / "oracle": "oracle"}
+SOAK_ENV = "RCSDK_SOAK"
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    for item in items:
+        path = pathlib.Path(str(item.fspath)).resolve()
+        for folder, marker in BY_FOLDER.items():
+            if folder in path.parents:
+                item.add_marker(marker)
+
+
+@pytest.fixture(scope="session")
+def soak() -> bool:
+    """Whether the long versions run (``RCSDK_SOAK=1``, ``make soak``)."""
+    return os.environ.get(SOAK_ENV, "") not in ("", "0")
