@@ -16,6 +16,10 @@ When it cannot be created, a folder under the temporary directory is used instea
 ``NUMBA_CACHE_DIR`` in the environment overrides the choice (a bench that wants a cold
 start sets an empty temporary one).
 
+Every change of the sources leaves the folder of the old key behind (a few MB per variant):
+``configure`` marks its folder as used (its time stamp) and removes the sibling key folders
+unused for ``STALE_DAYS``; a folder given by ``NUMBA_CACHE_DIR`` is never touched.
+
 ``configure()`` must run before the first ``@njit(cache=True)`` decoration of the SDK
 (numba reads ``config.CACHE_DIR`` when a dispatcher enables its cache): ``rcddk`` and
 ``rcdevice_sim`` call it first thing in their ``__init__``.
@@ -25,7 +29,9 @@ from __future__ import annotations
 import hashlib
 import os
 import pathlib
+import shutil
 import tempfile
+import time
 from collections.abc import Mapping
 
 JIT_SOURCES = ("rcdevice_sim", "rcddk", "rchal/spec")
@@ -35,6 +41,7 @@ ENV_OVERRIDE = "NUMBA_CACHE_DIR"
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 """The folder that holds the SDK's packages (installed side by side)."""
 KEY_CHARS = 16
+STALE_DAYS = 30
 
 _configured: pathlib.Path | None = None
 
@@ -78,6 +85,19 @@ def _writable(path: pathlib.Path) -> bool:
     return os.access(path, os.W_OK)
 
 
+def prune(folder: pathlib.Path, days: float = STALE_DAYS) -> list[pathlib.Path]:
+    """Mark ``folder`` as used now and remove its sibling key folders unused for ``days``;
+    returns the removed ones."""
+    os.utime(folder)
+    cutoff = time.time() - days * 86400
+    removed = []
+    for other in folder.parent.iterdir():
+        if other != folder and other.is_dir() and other.stat().st_mtime < cutoff:
+            shutil.rmtree(other, ignore_errors=True)
+            removed.append(other)
+    return removed
+
+
 def configure() -> pathlib.Path:
     """Point numba's cache at ``cache_dir()`` (once per process) and return the folder.
 
@@ -90,9 +110,11 @@ def configure() -> pathlib.Path:
     from numba.core import config
 
     path = cache_dir()
-    if not os.environ.get(ENV_OVERRIDE) and not _writable(path):
-        path = pathlib.Path(tempfile.gettempdir()) / f"rcsdk-numba-{os.getuid()}" / path.name
-        path.mkdir(parents=True, exist_ok=True)
+    if not os.environ.get(ENV_OVERRIDE):
+        if not _writable(path):
+            path = pathlib.Path(tempfile.gettempdir()) / f"rcsdk-numba-{os.getuid()}" / path.name
+            path.mkdir(parents=True, exist_ok=True)
+        prune(path)
     config.CACHE_DIR = str(path)
     _configured = path
     return path

@@ -89,3 +89,16 @@ def test_every_process_chooses_the_same_folder(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, text=True,
                          capture_output=True, timeout=120, check=True).stdout.strip()
     assert out == str(tmp_path / "mine")
+
+
+def test_old_key_folders_are_removed(tmp_path):
+    base = tmp_path / "rcsdk" / "numba"
+    current, recent, old = base / "aaaa", base / "bbbb", base / "cccc"
+    for d in (current, recent, old):
+        (d / "sub").mkdir(parents=True)
+    month = 86400 * (jitcache.STALE_DAYS + 1)
+    os.utime(current, (0, 0))
+    os.utime(old, (os.stat(old).st_mtime - month,) * 2)
+    assert jitcache.prune(current) == [old]
+    assert current.is_dir() and recent.is_dir() and not old.exists()
+    assert os.stat(current).st_mtime > month      # marked as used now
