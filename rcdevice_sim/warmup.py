@@ -2,9 +2,13 @@
 
 A cold start compiles the device kernels (per float type, per f24x switch, with and without
 the texture unit: ``kernel_sets``) and the kd-tree builder; this command does it before the
-first frame needs them, into the SDK's cache folder (``rcsdk.jitcache``), showing the
-compile line of ``rcsdk.jitnotice``. Each set compiles in its own process, two at a time
-(the machine class has 2 cores and numba compiles on one).
+first frame needs them, into the SDK's cache folder (``rcsdk.jitcache``), under one
+updating line in the words of the compile line (``rcsdk.jitnotice``). Each set compiles in
+its own process, two at a time (the machine class has 2 cores and numba compiles on one);
+each child prints its CPU seconds, the compile's cost whatever the load. numba's cache
+index is rewritten whole by each save, so two processes finishing the same function at the
+same instant can lose one entry (that process's next run recompiles it); with whole kernel
+sets per process that window is a few milliseconds per function.
 
 The device kernels compile on a frame of an empty scene (a one-leaf tree, no primitive) at
 16 x 16 pixels, with ``SIMX.force_full`` set for the texture unit: numba compiles a
