@@ -5,10 +5,11 @@ the texture unit: ``kernel_sets``) and the kd-tree builder; this command does it
 first frame needs them, into the SDK's cache folder (``rcsdk.jitcache``), under one
 updating line in the words of the compile line (``rcsdk.jitnotice``). Each set compiles in
 its own process, two at a time (the machine class has 2 cores and numba compiles on one);
-each child prints its CPU seconds, the compile's cost whatever the load. numba's cache
-index is rewritten whole by each save, so two processes finishing the same function at the
-same instant can lose one entry (that process's next run recompiles it); with whole kernel
-sets per process that window is a few milliseconds per function.
+each child prints its CPU seconds, the compile's cost whatever the load. numba saves a
+cache entry by reading a function's index, adding the entry and writing the index back, so
+two processes saving entries of one function at the same instant could pair an index entry
+with the other's data file: the children take a file lock around each save
+(``locked_saves``).
 
 The device kernels compile on a frame of an empty scene (a one-leaf tree, no primitive) at
 16 x 16 pixels, with ``SIMX.force_full`` set for the texture unit: numba compiles a
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import os
 import subprocess
 import sys
 import threading
@@ -114,11 +116,33 @@ def describe_kernels(dispatcher, args: tuple) -> str:
     return text
 
 
+def locked_saves(folder: str) -> None:
+    """Make this process's numba cache saves take an exclusive lock on ``folder/.save-lock``
+    (numba's index update is a read-modify-write of one file per function)."""
+    import fcntl
+    from numba.core import caching
+
+    save = caching.IndexDataCacheFile.save
+    lock_path = os.path.join(folder, ".save-lock")
+
+    def locked(self, key, data):
+        with open(lock_path, "a") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            try:
+                return save(self, key, data)
+            finally:
+                fcntl.flock(f, fcntl.LOCK_UN)
+
+    caching.IndexDataCacheFile.save = locked
+
+
 def _child(spec: str) -> int:
     """One warmup in this process; prints COMPILED when numba compiled anything, and the
     process's CPU seconds (the compile's cost whatever the load of the machine)."""
+    from numba.core import config
     from rcsdk.jitnotice import CompileCounter
 
+    locked_saves(config.CACHE_DIR)
     with CompileCounter() as counter:
         if spec.startswith("device:"):
             precision, tex = spec[len("device:"):].split(",")

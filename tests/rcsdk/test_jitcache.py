@@ -102,3 +102,4 @@ def test_old_key_folders_are_removed(tmp_path):
     assert jitcache.prune(current) == [old]
     assert current.is_dir() and recent.is_dir() and not old.exists()
     assert os.stat(current).st_mtime > month      # marked as used now
+
