@@ -28,7 +28,10 @@ $(ORACLE_STAMP): scripts/install_oracle_deps.sh | $(STAMP)
 
 oracle-deps: $(ORACLE_STAMP)
 
+# The demo's kernels (f24 with and without the texture unit, the kd-tree builder) compile
+# in parallel processes first; a warm cache skips that in about a second.
 demo: $(STAMP)
+	$(PY) -m rcdevice_sim warmup
 	$(PY) -m examples.demo
 
 test: $(STAMP) $(ORACLE_STAMP)

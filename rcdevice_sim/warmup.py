@@ -9,7 +9,9 @@ each child prints its CPU seconds, the compile's cost whatever the load. numba s
 cache entry by reading a function's index, adding the entry and writing the index back, so
 two processes saving entries of one function at the same instant could pair an index entry
 with the other's data file: the children take a file lock around each save
-(``locked_saves``).
+(``locked_saves``). A child that succeeds leaves a mark (``.warm-<spec>``) in the cache
+folder; a mark there means the set is compiled for these sources (the folder is keyed by
+them), so a second warmup starts no process and costs about a second.
 
 The device kernels compile on a frame of an empty scene (a one-leaf tree, no primitive) at
 16 x 16 pixels, with ``SIMX.force_full`` set for the texture unit: numba compiles a
@@ -25,6 +27,7 @@ from __future__ import annotations
 import argparse
 import inspect
 import os
+import pathlib
 import subprocess
 import sys
 import threading
@@ -149,8 +152,14 @@ def _child(spec: str) -> int:
             warm_frame(precision, tex == "tex")
         else:
             _entry_points()[spec].load()()
+    mark(config.CACHE_DIR, spec).touch()
     print(f"{COMPILED if counter.compiles else 'cached'} {time.process_time():.1f}")
     return 0
+
+
+def mark(folder: str, spec: str) -> pathlib.Path:
+    """The file that says ``spec`` is warm in the cache ``folder``."""
+    return pathlib.Path(folder) / f".warm-{spec.replace(':', '-').replace(',', '-')}"
 
 
 def _entry_points() -> dict:
@@ -243,8 +252,16 @@ def main(argv: list[str]) -> int:
     a = p.parse_args(argv)
     if a.child:
         return _child(a.child)
+    from numba.core import config
+
     t0 = time.perf_counter()
-    failed = run(jobs(a.precision, a.device_only), a.jobs)
+    specs = jobs(a.precision, a.device_only)
+    pending = [s for s in specs if not mark(config.CACHE_DIR, s).exists()]
+    if not pending:
+        print(f"warmup: the {len(specs)} kernel sets are in the cache {config.CACHE_DIR}",
+              file=sys.stderr)
+        return 0
+    failed = run(pending, a.jobs)
     print(f"warmup done in {time.perf_counter() - t0:.1f} s" + (f", {failed} failed" if failed else ""),
           file=sys.stderr)
     return 1 if failed else 0
