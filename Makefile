@@ -10,6 +10,9 @@ LINT_STAMP := $(VENV)/.lint-deps
 # jitted sources, in ~/.cache/rcsdk/numba), shared by make, the tests, the benches and a
 # user's scripts; NUMBA_CACHE_DIR in the environment overrides it.
 FAST := not slow and not oracle and not e2e
+# Every variant's kernels, compiled ahead in parallel processes (2 at a time) for the
+# targets whose tests use them all; about a second when the cache is warm.
+WARMUP_ALL := $(PY) -m rcdevice_sim warmup --precision f24 f64 f24x
 
 .PHONY: demo test check soak warmup lint venv oracle-deps golden golden-streams clean
 
@@ -35,6 +38,7 @@ demo: $(STAMP)
 	$(PY) -m examples.demo
 
 test: $(STAMP) $(ORACLE_STAMP)
+	$(WARMUP_ALL)
 	$(PY) -m pytest
 
 # ruff over the repository, mypy over the host-side packages (settings in pyproject.toml).
@@ -48,6 +52,7 @@ lint: $(LINT_STAMP)
 
 # The fast subset (no cold compile, no oracle, no server processes): under a minute warm.
 check: $(STAMP)
+	$(WARMUP_ALL)
 	$(PY) -m pytest -m "$(FAST)"
 
 # The long versions of the fuzz and stress tests (RCSDK_SOAK=1 makes them run long).
@@ -56,7 +61,7 @@ soak: $(STAMP)
 
 # Compile the kernels of every variant ahead, two processes at a time.
 warmup: $(STAMP)
-	$(PY) -m rcdevice_sim warmup --precision f24 f64 f24x
+	$(WARMUP_ALL)
 
 # Regenerate the golden images of tests/golden/ (look at them before committing).
 golden: $(STAMP)

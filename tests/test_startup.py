@@ -1,25 +1,31 @@
-"""A cold start as a user meets it: warmup, the compile line, and a script after them.
+"""A start as a user meets it: the compile line on a cold compile, none on a warm one, and
+warmup's marks.
 
-One empty cache folder (a temporary ``XDG_CACHE_HOME``: the SDK's own choice of folder, no
-``NUMBA_CACHE_DIR``): ``python -m rcdevice_sim warmup --device-only`` compiles the f24
-device kernels (with and without the texture unit) and names them on its line; then a
-user's script (an RCFramework example, textured and not) compiles only the kd-tree builder,
-saying so on the compile line, and renders; the same script once more compiles nothing and
-shows no line. Slow: a cold compile of the f24 kernels and the kd-tree builder.
+A temporary ``XDG_CACHE_HOME`` (the SDK's own choice of folder, no ``NUMBA_CACHE_DIR``)
+holds a copy of this checkout's shared cache folder without the kd-tree builder's entries
+and without ``render_tiles`` (the device's parallel frame loop, a small function over the
+cached tile kernel), so the cold part is a real compile of both kinds at a fraction of the
+cost of compiling everything (when the shared folder is empty, everything compiles here,
+only slower). A user's script (two RCFramework examples, textured and not) shows the
+compile line naming the kd-tree builder and the device kernels; the same script again
+compiles nothing and shows no line; ``warmup --device-only`` then finds every device set in
+the cache and leaves its marks, and a second warmup starts no process.
 """
 import os
 import pathlib
+import shutil
 import subprocess
 import sys
 
 import pytest
+
+from rcsdk.jitcache import cache_dir, source_key
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 pytestmark = pytest.mark.slow
 TIMEOUT_S = 1800
 
 SCRIPT = """
-import sys
 from rcsdk.jitnotice import CompileCounter
 from examples import example_class
 with CompileCounter() as c:
@@ -35,26 +41,41 @@ def _run(args, env):
                           timeout=TIMEOUT_S)
 
 
-def test_warmup_then_a_script_compiles_only_what_warmup_left(tmp_path):
-    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    env["XDG_CACHE_HOME"] = str(tmp_path)
-    from rcsdk.jitcache import source_key
-    folder = tmp_path / "rcsdk" / "numba" / source_key()
+def _partial_copy(shared: pathlib.Path, folder: pathlib.Path) -> None:
+    folder.mkdir(parents=True)
+    if not shared.is_dir():
+        return
+    for sub in shared.iterdir():
+        if sub.is_dir() and not sub.name.startswith("rcddk_"):
+            shutil.copytree(sub, folder / sub.name,
+                            ignore=shutil.ignore_patterns("pipeline.render_tiles-*"))
 
-    warm = _run([sys.executable, "-m", "rcdevice_sim", "warmup", "--device-only"], env)
-    assert warm.returncode == 0, warm.stderr
-    assert f"compiling the device kernels for f24 and f32" in warm.stderr
-    assert f"(first run only, cached in {folder})" in warm.stderr
-    assert "the device kernels for f24 and f32: compiled in" in warm.stderr
-    assert "the device kernels for f24 and f32 with the texture unit: compiled in" in warm.stderr
+
+def test_cold_compiles_show_the_line_warm_runs_do_not(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    shared = cache_dir(env)
+    env["XDG_CACHE_HOME"] = str(tmp_path)
+    folder = tmp_path / "rcsdk" / "numba" / source_key()
+    _partial_copy(shared, folder)
 
     first = _run([sys.executable, "-c", SCRIPT], env)
     assert first.returncode == 0, first.stderr
-    assert f"compiling the kd-tree builder (first run only, cached in {folder})" in first.stderr
-    assert "compiling the device kernels" not in first.stderr, first.stderr
+    assert "compiling the kd-tree builder" in first.stderr, first.stderr
+    assert "the device kernels for f24 and f32" in first.stderr, first.stderr
+    assert f"(first run only, cached in {folder})" in first.stderr
     assert int(first.stdout.split()[-1]) > 0
 
     again = _run([sys.executable, "-c", SCRIPT], env)
     assert again.returncode == 0, again.stderr
     assert "compiling" not in again.stderr, again.stderr
     assert again.stdout.split()[-1] == "0"
+
+    warm = _run([sys.executable, "-m", "rcdevice_sim", "warmup", "--device-only"], env)
+    assert warm.returncode == 0, warm.stderr
+    assert "the device kernels for f24 and f32: found in the cache" in warm.stderr, warm.stderr
+    assert "the device kernels for f24 and f32 with the texture unit: found in the cache" in warm.stderr
+    assert sorted(p.name for p in folder.glob(".warm-*")) == [".warm-device-f24-notex",
+                                                              ".warm-device-f24-tex"]
+    again = _run([sys.executable, "-m", "rcdevice_sim", "warmup", "--device-only"], env)
+    assert again.returncode == 0, again.stderr
+    assert again.stderr.strip() == f"warmup: the 2 kernel sets are in the cache {folder}"

@@ -127,7 +127,8 @@ def test_1024_texture_level_0_texel_for_texel(variant):
     assert ok.mean() >= 0.99, ok.mean()
 
 
-@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("variant", [pytest.param(v, marks=pytest.mark.slow) if v == "f24x" else v
+                                     for v in VARIANTS])
 def test_2048_viewport(variant):
     """Bound: a 2048 x 2048 frame (the largest viewport) of a quad covering x < 0: columns
     below 1023 are the quad, above 1024 the background, in every row."""

@@ -1,6 +1,9 @@
 """Random call sequences (valid and invalid) against a small model: every call's error code
 is the one the model expects, and a call that raises an error changes no state."""
+import os
+
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, settings, strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, invariant, precondition, rule
 
@@ -224,6 +227,10 @@ class ApiMachine(RuleBasedStateMachine):
         assert set(self.ctx.materials.objects) == self.materials
 
 
-ApiMachine.TestCase.settings = settings(max_examples=60, stateful_step_count=40, deadline=None,
-                                        suppress_health_check=[HealthCheck.too_slow])
-TestApiStateMachine = ApiMachine.TestCase
+EXAMPLES, SOAK_EXAMPLES = 20, 400
+"""Programs of up to 40 steps: ``make test`` runs EXAMPLES (hypothesis keeps the failing ones
+in .hypothesis/ and replays them first), ``make soak`` (RCSDK_SOAK=1) SOAK_EXAMPLES."""
+ApiMachine.TestCase.settings = settings(
+    max_examples=SOAK_EXAMPLES if os.environ.get("RCSDK_SOAK", "") not in ("", "0") else EXAMPLES,
+    stateful_step_count=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+TestApiStateMachine = pytest.mark.soak(ApiMachine.TestCase)
