@@ -61,6 +61,7 @@ def test_guide_links_stay_in_the_repository():
         assert os.path.exists(os.path.join(ROOT, "docs", target)), f"{target}: no such file"
 
 
+@pytest.mark.slow
 def test_guide_snippets_run_and_render(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     monkeypatch.delenv("RC_DEVICE", raising=False)

@@ -20,10 +20,11 @@ from rchal.spec.registers import AST, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION, 
 from devsim_helpers import device_hal
 
 MEM = 256 << 10
-FRAMES = 400
+FRAMES = 1300
 SOAK_FRAMES = 20_000
-"""``make test`` runs the first FRAMES frames of the sequence, ``make soak`` (RCSDK_SOAK=1)
-the first SOAK_FRAMES of the same sequence."""
+"""``make test`` runs the first FRAMES frames of the sequence (the 11th frame that renders
+without error, which the last assertion asks for, is frame 1269 of this seed), ``make
+soak`` (RCSDK_SOAK=1) the first SOAK_FRAMES of the same sequence."""
 FRAME_LIMIT_S = 2.0
 
 

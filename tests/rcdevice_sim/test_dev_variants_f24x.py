@@ -12,6 +12,7 @@ from __future__ import annotations
 import re
 
 import numpy as np
+import pytest
 from numba import njit
 
 from rchal.spec.numformats import F24_MAX, f24_decode_array, f24_encode_array, f24_quantize_array
@@ -152,7 +153,9 @@ def _fp_instructions(asm: str) -> list[str]:
     return sorted(ops)
 
 
+@pytest.mark.slow
 def test_off_costs_nothing_same_machine_code():
+    """Slow: compiles its own two functions (not cached) and reads their machine code."""
     v = np.array([1.0, 2.0, 3.0])
     w = np.array([0.5, 0.25, 4.0])
     assert _with_helpers(v, w, 2.0, None) == _bare(v, w, 2.0)
