@@ -9,7 +9,7 @@ FORBIDDEN = {
     "rchal": ("rcapi", "rcddk", "rcdevice_sim"),
     "rcddk": ("rcapi", "rcdevice_sim"),
     "rcdevice_sim": ("rcapi", "rcddk"),
-    "rcsdk": ("rcapi", "rcddk", "rchal", "rcdevice_sim"),
+    "rcsdk": ("rcapi", "rcddk", "rchal", "rcdevice_sim", "rcstream"),
 }
 DEVICE_MAY_IMPORT = ("rchal.spec", "rchal.wire")
 
