@@ -31,7 +31,7 @@ def _fresh():
     return f
 
 
-def test_a_compile_shows_one_line_then_none(monkeypatch):
+def test_a_compile_shows_one_line_then_none():
     jitnotice.describe(__name__, lambda d, a: f"the test's {d.py_func.__name__}")
     lines = Lines()
     f = _fresh()
