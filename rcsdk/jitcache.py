@@ -2,8 +2,8 @@
 
 numba's cache notices a change to the file of a jitted function but not to the files of the
 functions it calls (a callee inlined from another module keeps the stale code), so the SDK
-keys its cache folder by a hash of every ``.py`` file of the packages that hold jitted code
-and of ``rchal.spec``, whose constants the kernels freeze in as they compile
+keys its cache folder by a hash of every ``.py`` file of the folders that hold jitted code
+(less the device server, which no kernel imports) and of ``rchal.spec``, whose constants the kernels freeze in as they compile
 (``JIT_SOURCES``, all their files whatever their layout): a changed byte in any of them is
 a new folder, and stale code never runs. ``make``, the tests, the benches and a user's scripts
 all compute the same folder, so they share the compiled kernels.
@@ -34,9 +34,13 @@ import tempfile
 import time
 from collections.abc import Mapping
 
-JIT_SOURCES = ("rcdevice_sim", "rcddk", "rchal/spec")
-"""The folders whose sources key the cache: every jitted function lives in the first two,
-and the register and record constants they compile in come from ``rchal.spec``."""
+JIT_SOURCES = ("rcdevice_sim", "rcddk/kdtree", "rchal/spec")
+"""The folders whose sources key the cache: every jitted function lives in the first two
+(the device model, the kd-tree builder, which imports nothing else of rcddk), and the
+register and record constants they compile in come from ``rchal.spec``."""
+NOT_COMPILED = ("rcdevice_sim/serve",)
+"""Folders inside JIT_SOURCES that no kernel imports (the device server): a change there
+compiles nothing again."""
 ENV_OVERRIDE = "NUMBA_CACHE_DIR"
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 """The folder that holds the SDK's packages (installed side by side)."""
@@ -54,6 +58,8 @@ def source_key(root: pathlib.Path = ROOT, folders: tuple[str, ...] = JIT_SOURCES
         if not base.is_dir():
             raise FileNotFoundError(f"jit cache key: no package folder {base}")
         for path in sorted(base.rglob("*.py")):
+            if any(path.is_relative_to(root / skip) for skip in NOT_COMPILED):
+                continue
             h.update(path.relative_to(root).as_posix().encode())
             h.update(b"\0")
             h.update(path.read_bytes())

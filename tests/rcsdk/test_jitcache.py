@@ -34,7 +34,8 @@ def test_a_changed_byte_anywhere_is_a_new_folder(tree, folder):
     """A callee's file (not the jitted function's own), or a constant the kernels compile in,
     changed by one byte: a new key, so a kernel is never loaded stale."""
     before = jitcache.source_key(tree)
-    victim = sorted((tree / folder).rglob("*.py"))[-1]
+    victim = [p for p in sorted((tree / folder).rglob("*.py"))
+              if not any(p.is_relative_to(tree / skip) for skip in jitcache.NOT_COMPILED)][-1]
     data = bytearray(victim.read_bytes())
     data[len(data) // 2] ^= 0x01
     victim.write_bytes(bytes(data))
@@ -46,10 +47,18 @@ def test_a_changed_byte_anywhere_is_a_new_folder(tree, folder):
 
 def test_a_new_module_in_a_subpackage_is_a_new_folder(tree):
     before = jitcache.source_key(tree)
-    sub = tree / "rcddk" / "kdtree_split"
+    sub = tree / "rcddk" / "kdtree" / "split"
     sub.mkdir()
     (sub / "__init__.py").write_text("")
     assert jitcache.source_key(tree) != before
+
+
+def test_the_device_server_keys_nothing(tree):
+    """serve/ is imported by no kernel: editing it must not recompile every kernel."""
+    before = jitcache.source_key(tree)
+    server = tree / "rcdevice_sim" / "serve" / "server.py"
+    server.write_text(server.read_text() + "\n# a comment\n")
+    assert jitcache.source_key(tree) == before
 
 
 def test_where_the_folder_is(tmp_path):
@@ -67,12 +76,12 @@ def test_kernels_are_cached_in_the_chosen_folder():
     """The packages configure the cache before their decorations: the dispatchers' cache
     paths lie in the chosen folder."""
     from numba.core import config
-    from rcddk import kdtree
+    from rcddk.kdtree import bounds
     from rcdevice_sim import pipeline
 
     chosen = str(jitcache.configure())
     assert config.CACHE_DIR == chosen
-    for fn in (pipeline.render_tiles, kdtree.build_kdtree.__globals__["_bounds_kernel"]):
+    for fn in (pipeline.render_tiles, bounds.bounds_kernel):
         assert fn._cache._cache_path.startswith(chosen), (fn, fn._cache._cache_path, chosen)
 
 
