@@ -4,7 +4,9 @@ One frame layout serves requests (host to device) and responses (device to host)
 layout and every number here are specified in docs/link-protocol.md. The decoder is the
 only place that looks at raw bytes from a link, so it is written to survive anything: it
 never raises, holds at most two maximum frames of bytes, consumes input on every step, and
-reports every byte it discards as a ``Rejection`` with a reason.
+reports every byte it discards as a ``Rejection`` with a reason. Its work per byte is bounded
+on every input (false magics, forged headers, nested near-frames): false candidates are
+checked in bulk, and the payload CRCs it computes are bounded by a credit earned per byte.
 """
 from __future__ import annotations
 
@@ -12,6 +14,9 @@ import struct
 import zlib
 from dataclasses import dataclass, replace
 from enum import Enum, IntEnum
+
+import numpy as np
+from numba import njit
 
 MAGIC = b"RL"
 """First two bytes of every frame ("RayCore Link")."""
@@ -32,6 +37,9 @@ PAYLOAD_LIMIT = 65536
 """Largest payload the protocol allows; bounds every buffer."""
 FRAME_GAP = 0.1
 """Seconds of silence after which a receiver abandons a partial frame (Decoder.drop_stale)."""
+CRC_CREDIT = 4
+"""Payload-CRC bytes the decoder may compute per byte fed before a damaged frame is dropped
+whole instead of rescanned from its second byte (bounds nested near-frames)."""
 
 
 class Kind(IntEnum):
@@ -54,6 +62,8 @@ class Op(IntEnum):
     WAIT_IRQ = 6
     RESET = 7
     INFO = 8
+    AUTH = 9   # the token challenge, before INFO (docs/link-protocol.md, section 8)
+    PING = 10  # a host's keepalive while idle; answered without touching the device
 
 
 class Nack(IntEnum):
@@ -70,6 +80,9 @@ class Nack(IntEnum):
     UNSUPPORTED = 8
     WAIT_TIMEOUT = 9
     IN_USE = 10
+    HANDSHAKE = 11      # a request other than AUTH or INFO before the handshake
+    AUTH_REQUIRED = 12  # the server requires a token and the host sent none
+    AUTH_FAILED = 13    # a wrong proof of the token, or a token the server does not take
 
 
 @dataclass(frozen=True)
@@ -141,7 +154,10 @@ class Decoder:
 
     ``max_payload`` bounds what it accepts; the internal buffer never exceeds twice the
     largest frame. The byte accounting is exact: bytes fed = bytes of frames returned +
-    bytes of rejections returned + ``buffered``.
+    bytes of rejections returned + ``buffered``. ``work`` counts what decoding cost: the
+    ``parses`` (one per piece fed or stale byte dropped), their ``steps`` (Python-level
+    iterations), header ``candidates`` checked in bulk and ``crc_bytes`` of payload CRCs;
+    ``work_bound`` states the limits every input stays within.
     """
 
     def __init__(self, max_payload: int = PAYLOAD_LIMIT) -> None:
@@ -150,6 +166,8 @@ class Decoder:
         self.max_payload = max_payload
         self.max_frame = OVERHEAD + max_payload
         self._buf = bytearray()
+        self._credit = 0
+        self.work = dict.fromkeys(("parses", "steps", "candidates", "crc_bytes"), 0)
 
     @property
     def buffered(self) -> int:
@@ -186,13 +204,17 @@ class Decoder:
         out: list[Frame | Rejection] = []
         view = memoryview(data).cast("B")
         for start in range(0, len(view), self.max_frame):
-            self._buf += view[start:start + self.max_frame]
+            piece = view[start:start + self.max_frame]
+            self._credit = min(self._credit + CRC_CREDIT * len(piece), 2 * CRC_CREDIT * self.max_frame)
+            self._buf += piece
             self._parse(out)
         return out
 
     def _parse(self, out: list[Frame | Rejection]) -> None:
         buf = self._buf
+        self.work["parses"] += 1
         while buf:
+            self.work["steps"] += 1
             pos = buf.find(MAGIC)
             if pos < 0:
                 keep = 1 if buf[-1] == MAGIC[0] else 0  # may be the first half of a magic
@@ -205,7 +227,7 @@ class Decoder:
                 return
             header = self._authentic_header()
             if header is None:
-                self._drop(1, Reject.BAD_HEADER_CRC, out)
+                self._drop(self._next_candidate(), Reject.BAD_HEADER_CRC, out)
                 continue
             (length,) = struct.unpack_from("<I", buf, HEADER.size - 4)
             if length > self.max_payload:
@@ -215,21 +237,101 @@ class Decoder:
             if len(buf) < end + CRC_SIZE:
                 return
             (crc,) = struct.unpack_from("<I", buf, end)
+            self.work["crc_bytes"] += end
+            self._credit -= end
             with memoryview(buf) as whole:
                 intact = zlib.crc32(whole[:end]) == crc
             if not intact:
                 # Drop only the sync byte: the bytes after it may hold the next, intact frame
-                # (a sender that stopped mid-frame and started again).
-                self._drop(1, Reject.BAD_CRC, out, header)
+                # (a sender that stopped mid-frame and started again), unless the credit for
+                # such rescans is spent (nested forged frames): then the whole frame goes.
+                self._drop(1 if self._credit >= 0 else end + CRC_SIZE, Reject.BAD_CRC, out, header)
                 continue
             out.append(replace(header, payload=bytes(buf[HEADER_SIZE:end])))
             del buf[:end + CRC_SIZE]
+
+    def _next_candidate(self) -> int:
+        """Offset (> 0) of the next magic whose header may be authentic or is still incomplete,
+        or of the end of the buffer (less a trailing first half of a magic) if there is none.
+
+        The buffer starts with a false magic; the candidates behind it are checked by one
+        compiled scan (``_scan_headers``), so a stream of false magics ("RLRL...") costs
+        tens of nanoseconds per magic, not a Python step each.
+        """
+        arr = np.frombuffer(self._buf, dtype=np.uint8)
+        try:
+            offset, checked = _scan_headers(arr, 1, _CRC_TABLE)
+        finally:
+            del arr  # release the export before the buffer is resized
+        self.work["candidates"] += checked
+        return offset
 
     def _drop(self, n: int, reason: Reject, out: list[Frame | Rejection],
               header: Frame | None = None) -> None:
         del self._buf[:n]
         last = out[-1] if out else None
-        if reason is Reject.NO_SYNC and isinstance(last, Rejection) and last.reason is Reject.NO_SYNC:
+        if reason in _MERGED and isinstance(last, Rejection) and last.reason is reason and last.header is None:
             out[-1] = Rejection(reason, last.byte_count + n)
         else:
             out.append(Rejection(reason, n, header))
+
+
+_MERGED = (Reject.NO_SYNC, Reject.BAD_HEADER_CRC)
+"""Rejections without a header that consecutive drops add up into one."""
+
+
+def prepare() -> None:
+    """Compile (or load from numba's cache) the decoder's bulk scan now, so that the first
+    false magic on a live link does not pause its reader for the compile (about a second)."""
+    _scan_headers(np.frombuffer(bytearray(MAGIC * HEADER_SIZE), dtype=np.uint8), 1, _CRC_TABLE)  # as _next_candidate: writable
+
+
+def work_bound(fed: int, parses: int) -> dict[str, int]:
+    """Upper bounds of ``Decoder.work`` after ``fed`` bytes in ``parses`` parse calls.
+
+    A step drops at least one byte or ends a parse; a step dropping a single byte is either
+    a bulk skip of false magics (followed by a step that drops a whole header or frame) or
+    a damaged frame's sync byte (paid for by at least 28 bytes of CRC credit), so steps are
+    at most a third of the bytes. Each magic is checked in bulk at most once, and every
+    payload CRC is paid for by the credit (CRC_CREDIT per byte) or by the bytes it consumes.
+    """
+    return {"steps": fed // 3 + 2 * parses, "candidates": fed // 2, "crc_bytes": (CRC_CREDIT + 1) * fed}
+
+
+def _crc_table() -> np.ndarray:
+    """The byte table of the reflected CRC32 that zlib.crc32 computes (polynomial 0xEDB88320)."""
+    table = np.empty(256, dtype=np.uint32)
+    for b in range(256):
+        c = b
+        for _ in range(8):
+            c = (c >> 1) ^ 0xEDB88320 if c & 1 else c >> 1
+        table[b] = c
+    return table
+
+
+_CRC_TABLE = _crc_table()
+
+
+@njit(cache=True, nogil=True)
+def _scan_headers(buf, start, table):
+    """(offset, candidates checked): the first magic at or after ``start`` whose header CRC
+    holds or whose header is incomplete, else the end of ``buf`` less a trailing "R"."""
+    n = buf.shape[0]
+    checked = 0
+    for p in range(start, n - 1):
+        if buf[p] != 0x52 or buf[p + 1] != 0x4C:
+            continue
+        if p + 24 > n:
+            return p, checked
+        checked += 1
+        crc = np.uint32(0xFFFFFFFF)
+        for i in range(p, p + 20):
+            crc = table[(crc ^ buf[i]) & 0xFF] ^ (crc >> 8)
+        crc ^= np.uint32(0xFFFFFFFF)
+        stored = (np.uint32(buf[p + 20]) | (np.uint32(buf[p + 21]) << 8) | (np.uint32(buf[p + 22]) << 16)
+                  | (np.uint32(buf[p + 23]) << 24))
+        if crc == stored:
+            return p, checked
+    if n and buf[n - 1] == 0x52:
+        return n - 1, checked
+    return n, checked

@@ -10,7 +10,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rchal.wire.codec import (HEADER, HEADER_SIZE, MAGIC, MIN_PAYLOAD, OVERHEAD, Decoder, Frame,
-                                   Kind, Op, Reject, Rejection, encode)
+                                   Kind, Op, Reject, Rejection, encode, prepare, work_bound)
+from rchal.wire.codec import CRC_CREDIT
+
+@pytest.fixture(autouse=True, scope="module")
+def compiled_scan() -> None:
+    """The bulk scan compiled before hypothesis times the first example."""
+    prepare()
+
 
 frames = st.builds(
     Frame,
@@ -153,3 +160,54 @@ def test_encode_refuses_a_payload_over_the_protocol_limit() -> None:
 
 def test_overhead_is_as_documented() -> None:
     assert (HEADER_SIZE, OVERHEAD) == (24, 28)
+
+
+# the cost per byte is bounded on every input ------------------------------------------------
+def authentic(length: int, kind: int = Kind.REQUEST, seq: int = 3) -> bytes:
+    """A header whose CRC holds announcing ``length`` payload bytes (the payload CRC is not)."""
+    fields = HEADER.pack(MAGIC, 1, kind, Op.MEM_WRITE, 0, seq, 0, 0, length)
+    return fields + struct.pack("<I", zlib.crc32(fields))
+
+
+adversarial_units = st.one_of(
+    st.just(MAGIC), st.just(b"RL\x01\x00"), st.just(MAGIC[:1]),          # false magics
+    st.builds(authentic, st.integers(0, 2 ** 32 - 1)),                  # huge (or any) lengths
+    st.builds(lambda n, pad: authentic(n) + bytes(pad), st.integers(0, 64), st.integers(0, 80)),
+    frames.map(lambda f: encode(f)[:-1]),                               # near-frames: one byte short
+    frames.map(encode),
+    st.binary(max_size=64))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(adversarial_units, st.integers(1, 400)), min_size=1, max_size=12),
+       st.sampled_from([MIN_PAYLOAD, 16384, 65536]), st.integers(1, 70000))
+def test_decoding_work_stays_within_its_bound_on_adversarial_input(units, max_payload, piece) -> None:
+    """Operation counts, not timings: steps, header candidates and CRC bytes per byte fed."""
+    stream = b"".join(unit * repeat for unit, repeat in units)
+    decoder = Decoder(max_payload)
+    items = feed_in_pieces(decoder, stream, list(range(piece, len(stream), piece)))
+    items += decoder.drop_stale()
+    assert accounted(items, decoder) == len(stream)
+    bound = work_bound(len(stream), decoder.work["parses"])
+    assert all(decoder.work[k] <= bound[k] for k in bound), (decoder.work, bound)
+
+
+@pytest.mark.parametrize("unit", [MAGIC, b"RL\x01\x00", b"RL" + bytes(22)], ids=["RLRL", "RL0100", "RL_zeros"])
+def test_a_stream_of_false_magics_is_skipped_in_bulk(unit: bytes) -> None:
+    """A megabyte of false magics costs a few Python steps per piece, not one per magic."""
+    decoder = Decoder()
+    stream = unit * ((1 << 20) // len(unit))
+    items = feed_in_pieces(decoder, stream, list(range(65536, len(stream), 65536)))
+    assert not any(isinstance(i, Frame) for i in items)
+    assert decoder.work["steps"] <= 3 * decoder.work["parses"]
+    assert decoder.work["candidates"] >= 0.99 * len(stream) // len(unit)  # the bulk scan saw them
+
+
+def test_nested_forged_frames_cost_bounded_crc_work() -> None:
+    """Authentic headers every 24 bytes, each announcing the rest of a 16 KB frame: without
+    the credit every byte would be hashed hundreds of times."""
+    stream = b"".join(authentic(16000 - 24 * i, seq=i) for i in range(600))
+    decoder = Decoder(16384)
+    items = feed_in_pieces(decoder, stream, []) + decoder.drop_stale()
+    assert accounted(items, decoder) == len(stream)
+    assert decoder.work["crc_bytes"] <= (CRC_CREDIT + 1) * len(stream)
