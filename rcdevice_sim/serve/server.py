@@ -14,7 +14,7 @@ import time
 from collections import Counter
 from concurrent.futures import Future, ThreadPoolExecutor, wait
 from enum import Enum
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -49,19 +49,21 @@ class LinkServer:
     ``stats`` counts requests (executed), duplicates (answered from the cache or with BUSY),
     nacks, crc_errors, garbage_bytes and busy_sent; ``ops`` counts executed requests by
     opcode name. ``on_request``, if set, is called with every request about to be executed
-    (the serving thread; a new host announces itself with INFO).
+    (the serving thread; a new host announces itself with INFO). ``pending`` are requests
+    already read from the stream (the handshake's INFO), handled before anything else.
     """
 
     def __init__(self, device: DeviceModel, stream: ByteStream, *,
                  max_payload: int = DEVICE_MAX_PAYLOAD,
-                 keepalive_interval: float = KEEPALIVE_INTERVAL, name: str = "rcdevice") -> None:
+                 keepalive_interval: float = KEEPALIVE_INTERVAL, name: str = "rcdevice",
+                 pending: Sequence[Frame] = ()) -> None:
         self.device = device
         self.stream = stream
         self.max_payload = max_payload
         self.keepalive_interval = keepalive_interval
         self.name = name
         self.stats = dict.fromkeys(("requests", "duplicates", "nacks", "crc_errors", "garbage_bytes",
-                                    "busy_sent"), 0)
+                                    "busy_sent", "pings"), 0)
         self.ops: Counter[str] = Counter()
         self.on_request: Callable[[Frame], None] | None = None
         self._decoder = Decoder(max_payload)
@@ -69,6 +71,7 @@ class LinkServer:
         self._cached: tuple[Frame, bytes] | None = None
         self._running: tuple[Frame, Future[Answer], threading.Event] | None = None
         self._next_keepalive = 0.0
+        self._pending = list(pending)
 
     def serve_forever(self, stop: threading.Event | None = None,
                       idle_timeout: float | None = None) -> EndReason:
@@ -77,6 +80,9 @@ class LinkServer:
         self._executor = ThreadPoolExecutor(1, thread_name_prefix="link-device")
         last_rx = time.monotonic()
         try:
+            for item in self._pending:
+                self._handle(item)
+            self._pending.clear()
             while not stop.is_set():
                 self._finish_running()
                 data = self.stream.read(READ_CHUNK, BUSY_POLL if self._running else POLL)
@@ -106,6 +112,9 @@ class LinkServer:
             self._rejected(item)
         elif item.kind != Kind.REQUEST:
             return
+        elif item.op == Op.PING and not item.payload:
+            self.stats["pings"] += 1
+            self.stream.write(encode(Frame(Kind.ACK, item.op, item.seq, item.addr, item.arg)))
         elif self._running and item == self._running[0]:
             self.stats["duplicates"] += 1
             self._send_busy(item)
@@ -155,6 +164,10 @@ class LinkServer:
             return Nack.NONE if n == WAIT_REQUEST.size else Nack.BAD_LENGTH
         if req.op in (Op.RESET, Op.INFO):
             return Nack.NONE if n == 0 else Nack.BAD_LENGTH
+        if req.op == Op.AUTH:  # the gate of a listener takes tokens; a session or a pty does not
+            return Nack.AUTH_FAILED
+        if req.op == Op.PING:
+            return Nack.BAD_LENGTH
         return Nack.BAD_OPCODE
 
     def _start(self, req: Frame) -> None:
@@ -251,28 +264,6 @@ class LinkServer:
                 return Kind.NACK, Nack.WAIT_TIMEOUT, waited
             cancel.wait(min(delay, deadline - now))
             delay = min(delay * 2, 0.005)
-
-
-def refuse(stream: ByteStream, message: str, linger: float = 1.0) -> int:
-    """Answer every request arriving within ``linger`` seconds with NACK IN_USE and
-    ``message``, so a host that cannot be served learns why; returns the requests refused.
-
-    The caller closes the stream afterwards. Used for a second host while one is connected.
-    """
-    decoder = Decoder()
-    refused = 0
-    deadline = time.monotonic() + linger
-    payload = message.encode()[:DEVICE_MAX_PAYLOAD]
-    try:
-        while (left := deadline - time.monotonic()) > 0:
-            for item in decoder.feed(stream.read(READ_CHUNK, min(left, POLL))):
-                if isinstance(item, Frame) and item.kind == Kind.REQUEST:
-                    stream.write(encode(Frame(Kind.NACK, item.op, item.seq, item.addr, item.arg,
-                                              payload, Nack.IN_USE)))
-                    refused += 1
-    except (StreamClosed, LinkTimeout):
-        pass
-    return refused
 
 
 def _op_name(op: int) -> str:

@@ -141,6 +141,9 @@ def pty_stream() -> tuple[FdStream, str]:
 
 
 LOOPBACK_NAMES = ("localhost", "127.0.0.1", "::1")
+BACKLOG = socket.SOMAXCONN
+"""Connections the kernel queues for a listener (capped by net.core.somaxconn): a flood of
+connects waits there for the accept loop instead of being dropped into SYN retransmits."""
 
 
 def is_loopback(host: str) -> bool:
@@ -156,7 +159,7 @@ def is_loopback(host: str) -> bool:
 def listen_tcp(host: str, port: int) -> socket.socket:
     """A listening TCP socket on ``host:port`` (port 0: the system picks one)."""
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
-    return socket.create_server((host, port), family=family, backlog=4)
+    return socket.create_server((host, port), family=family, backlog=BACKLOG)
 
 
 def listen_unix(path: str) -> socket.socket:
@@ -180,7 +183,7 @@ def listen_unix(path: str) -> socket.socket:
     sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     try:
         sock.bind(path)
-        sock.listen(4)
+        sock.listen(BACKLOG)
     except OSError:
         sock.close()
         raise

@@ -6,6 +6,7 @@ client itself uses, so the README's table shows what a URL without them gets.
 """
 from __future__ import annotations
 
+import re
 from typing import Any, Mapping
 
 from ..options import Option, OptionSet
@@ -27,12 +28,21 @@ LINK_OPTIONS = OptionSet("link URLs", (
 ))
 
 
-def open_link(stream: ByteStream, url: str, options: Mapping[str, Any]) -> LinkClient:
+def open_link(stream: ByteStream, url: str, options: Mapping[str, Any], token: str | None = None) -> LinkClient:
     """A LinkClient on ``stream`` with the link options found in ``options`` (others are the
-    scheme's); on failure the stream is closed and the error names ``url``."""
+    scheme's) and the scheme's ``token``; on failure the stream is closed and the error names
+    ``url`` (without the token)."""
     kwargs = {o.name: options[o.name] for o in LINK_OPTIONS.options if o.name in options}
+    url = _without_token(url)
     try:
+        if token is not None:
+            kwargs["token"] = token
         return LinkClient(stream, url=url, **kwargs)
     except TransportError as e:
         stream.close()
         raise type(e)(f"{url}: {e}") from e
+
+
+def _without_token(url: str) -> str:
+    """``url`` with the value of a ``token`` option hidden, for messages and logs."""
+    return re.sub(r"([?&]token=)[^&]*", r"\1***", url)

@@ -5,7 +5,9 @@ One request is outstanding at a time. Each transmission gets ``reply_timeout`` s
 answer is retransmitted with the same sequence number up to ``retries`` times, so a dead
 link is reported within (retries + 1) x reply_timeout seconds. A device that needs longer
 says so with BUSY frames every KEEPALIVE_INTERVAL, which restart the wait, bounded by
-``timeout`` (or by the WAIT_IRQ timeout plus ``timeout``).
+``timeout`` (or by the WAIT_IRQ timeout plus ``timeout``). While the program using it is
+idle the client sends PING every ``keepalive`` seconds, so a device server can tell a quiet
+host from a vanished one; with a ``token`` it first proves the shared secret (AUTH).
 """
 from __future__ import annotations
 
@@ -17,11 +19,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..wire.auth import (NONCE_SIZE, PROOF_SIZE, STEP_CHALLENGE, STEP_PROOF, device_proof, host_proof,
+                         new_nonce, proof_holds)
 from ..wire.bytestream import ByteStream
 from ..wire.codec import (FRAME_GAP, MIN_PAYLOAD, OVERHEAD, VERSION, Decoder, Frame, Kind, Nack, Op, Reject,
                                Rejection, encode)
-from ..wire.protocol import (BUSY_RETRY_DELAY, HOST_MAX_PAYLOAD, REPLY_TIMEOUT, RETRIES, WAIT_ANSWER,
-                                  WAIT_REQUEST, LinkInfo, negotiated_payload)
+from ..wire.protocol import (BUSY_RETRY_DELAY, HOST_MAX_PAYLOAD, PING_INTERVAL, REPLY_TIMEOUT, RETRIES,
+                             WAIT_ANSWER, WAIT_REQUEST, LinkInfo, negotiated_payload)
 from ..transport import DEFAULT_TIMEOUT, LinkTimeout, ProgressCallback, Transport, TransportError
 
 READ_CHUNK = 65536
@@ -42,12 +46,14 @@ class LinkClient(Transport):
 
     ``stats`` counts requests, retries, timeouts, crc_errors (damaged frames either end saw),
     duplicates_seen (answers to an earlier sequence number), busy (keepalives received),
-    device_busy (NACK BUSY) and garbage_bytes (bytes outside any frame).
+    device_busy (NACK BUSY) and garbage_bytes (bytes outside any frame); ``pings`` counts
+    the keepalives sent while idle.
     """
 
     def __init__(self, stream: ByteStream, *, timeout: float = DEFAULT_TIMEOUT,
                  reply_timeout: float = REPLY_TIMEOUT, retries: int = RETRIES,
-                 max_payload: int = HOST_MAX_PAYLOAD, url: str = "") -> None:
+                 max_payload: int = HOST_MAX_PAYLOAD, url: str = "", token: str | None = None,
+                 keepalive: float = PING_INTERVAL) -> None:
         self.stream = stream
         self.timeout = timeout
         self.reply_timeout = reply_timeout
@@ -59,13 +65,20 @@ class LinkClient(Transport):
         self._pending: deque[Frame | Rejection] = deque()
         self._lock = threading.Lock()
         self._seq = int.from_bytes(os.urandom(2), "little")
+        self._last_use = time.monotonic()
+        self._closed = threading.Event()
+        self.pings = 0
         self.payload = MIN_PAYLOAD
+        if token is not None:
+            self._authenticate(token)
         self.info = self.query_info()
         if self.info.version != VERSION or self.info.max_payload < MIN_PAYLOAD:
             raise TransportError(f"device {self.info.name!r} speaks version {self.info.version} with "
                                  f"max payload {self.info.max_payload}; expected version {VERSION} "
                                  f"and at least {MIN_PAYLOAD}")
         self.payload = negotiated_payload(max_payload, self.info.max_payload, stream.byte_time)
+        if keepalive > 0:
+            threading.Thread(target=self._keep_alive, args=(keepalive,), name="link-ping", daemon=True).start()
 
     # Transport
     def read_regs(self, addr: int, count: int) -> np.ndarray:
@@ -110,6 +123,7 @@ class LinkClient(Transport):
         return self.info.mem_size
 
     def close(self) -> None:
+        self._closed.set()
         self.stream.close()
 
     # the rest of the protocol
@@ -120,6 +134,41 @@ class LinkClient(Transport):
             return LinkInfo.unpack(ack.payload)
         except ValueError as e:
             raise TransportError(f"malformed INFO answer: {e}") from e
+
+    def _authenticate(self, token: str) -> None:
+        """Prove ``token`` to the device server and check that it holds it too (AUTH)."""
+        nonce = new_nonce()
+        try:
+            device_nonce = self._call(Op.AUTH, 0, STEP_CHALLENGE, nonce, expect=NONCE_SIZE).payload
+            proof = self._call(Op.AUTH, 0, STEP_PROOF, host_proof(token, nonce, device_nonce),
+                               expect=PROOF_SIZE).payload
+        except TransportError as e:
+            if "NACK BAD_OPCODE" in str(e):
+                raise TransportError("a token was given but the device takes none (it does not know "
+                                     "AUTH: an older server?)") from e
+            raise
+        if not proof_holds(device_proof(token, nonce, device_nonce), proof):
+            raise TransportError("the device answered the token challenge with a wrong proof: it does not "
+                                 "hold the token (another server on that address?)")
+
+    def _keep_alive(self, interval: float) -> None:
+        """PING whenever the link has been idle ``interval`` seconds; stops on close, on a
+        device that does not know PING, or when the link fails (the next call reports it)."""
+        while not self._closed.wait(max(0.05, self._last_use + interval - time.monotonic())):
+            if time.monotonic() - self._last_use < interval or not self._lock.acquire(blocking=False):
+                continue
+            try:
+                if self._closed.is_set():
+                    return
+                answer = self._exchange(Op.PING, 0, 0, b"", 0, self.timeout)
+                self._last_use = time.monotonic()
+                self.pings += 1
+            except TransportError:
+                return
+            finally:
+                self._lock.release()
+            if answer.kind != Kind.ACK:
+                return
 
     def reset(self) -> None:
         """Ask the device to reset itself (TransportError if it cannot)."""
@@ -145,8 +194,12 @@ class LinkClient(Transport):
               accept: tuple[Nack, ...] = ()) -> Frame:
         """Send one request and return its ACK (or a NACK listed in ``accept``)."""
         with self._lock:
-            answer = self._exchange(op, addr, arg, payload, expect or 0,
-                                    self.timeout if busy_limit is None else busy_limit)
+            self.stats["requests"] += 1
+            try:
+                answer = self._exchange(op, addr, arg, payload, expect or 0,
+                                        self.timeout if busy_limit is None else busy_limit)
+            finally:
+                self._last_use = time.monotonic()
         if answer.kind == Kind.NACK and answer.reason not in accept:
             raise TransportError(f"device refused {op.name} at {addr:#x} (arg {arg}, {len(payload)} "
                                  f"payload bytes): NACK {_reason_name(answer.reason)}"
@@ -165,7 +218,6 @@ class LinkClient(Transport):
         t0 = time.monotonic()
         give_up = t0 + busy_limit
         failures = 0
-        self.stats["requests"] += 1
         while True:
             self.stream.write(request)
             deadline = time.monotonic() + span

@@ -26,6 +26,9 @@ RETRIES = 4
 """Retransmissions after a timeout or a damaged answer, before LinkTimeout."""
 KEEPALIVE_INTERVAL = 0.1
 """Seconds between BUSY frames the device sends while a request is in progress."""
+PING_INTERVAL = 2.0
+"""Seconds a host may stay silent before it sends PING, so a device server can drop a host
+that has been silent for longer than its keepalive bound (``serve --idle-timeout``)."""
 BUSY_RETRY_DELAY = 0.05
 """Seconds the host waits before resending a request the device NACKed as BUSY."""
 

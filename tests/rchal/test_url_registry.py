@@ -31,7 +31,7 @@ def test_an_unknown_inproc_option_is_a_value_error_naming_it_and_the_accepted_on
 @pytest.mark.parametrize("url, accepted", [
     ("inproc://?speed=1", "memory_mib, precision, capture"),
     ("serial:///dev/null?speed=1", "timeout, reply_timeout, retries, max_payload, baud, precision, capture"),
-    ("socket://127.0.0.1:1?speed=1", "timeout, reply_timeout, retries, max_payload, precision, capture"),
+    ("socket://127.0.0.1:1?speed=1", "timeout, reply_timeout, retries, max_payload, token, precision, capture"),
     ("usb://1209:0001?speed=1", "timeout, reply_timeout, retries, max_payload, precision, capture"),
     ("usbsim:///tmp/x.sock?speed=1", "timeout, reply_timeout, retries, max_payload, precision, capture"),
 ])
@@ -58,7 +58,7 @@ def test_the_installed_registry_holds_the_five_schemes_with_their_forms() -> Non
     registry = default_registry()
     assert registry.names == ("inproc", "serial", "socket", "usb", "usbsim")
     assert [s.full_form for s in registry.schemes()] == [
-        "inproc://[?memory_mib=N]", "serial://PATH[?baud=N]", "socket://HOST:PORT", "usb://VID:PID",
+        "inproc://[?memory_mib=N]", "serial://PATH[?baud=N]", "socket://HOST:PORT[?token=SECRET]", "usb://VID:PID",
         "usbsim://PATH"]
     assert registry.forms_text().endswith(
         "link URLs (serial://, socket://, usb://, usbsim://) also take "
@@ -218,7 +218,7 @@ def test_the_readme_url_tables_are_the_registry_s() -> None:
 
 def test_the_url_tables_list_every_scheme_and_option() -> None:
     tables = url_tables_markdown()
-    for form in ("`inproc://[?memory_mib=N]`", "`serial://PATH[?baud=N]`", "`socket://HOST:PORT`",
+    for form in ("`inproc://[?memory_mib=N]`", "`serial://PATH[?baud=N]`", "`socket://HOST:PORT[?token=SECRET]`",
                  "`usb://VID:PID`", "`usbsim://PATH`"):
         assert f"| {form} |" in tables
     for row in ("| `precision` | every URL | `f24`, `f64`, `f24x`, `f32` |",
