@@ -55,13 +55,20 @@ check: $(STAMP)
 	$(WARMUP_ALL)
 	$(PY) -m pytest -m "$(FAST)"
 
-# The long versions of the fuzz and stress tests (RCSDK_SOAK=1 makes them run long).
-soak: $(STAMP)
-	RCSDK_SOAK=1 $(PY) -m pytest -m soak
 
 # Compile the kernels of every variant ahead, two processes at a time.
 warmup: $(STAMP)
 	$(WARMUP_ALL)
+# The long runs, bounded by SOAK_SECONDS in all for the fuzzers: coverage-guided fuzzing
+# (atheris, the `fuzz` extra) of the link decoder and of the device's scene decoder, a third
+# each, seeded by tests/corpus/ (new inputs in out/corpus/), then the long versions of the fuzz and stress tests
+# (RCSDK_SOAK=1 makes the tests marked soak run long).
+SOAK_SECONDS ?= 600
+soak: $(STAMP)
+	$(PY) -m pip install -q -e '.[fuzz]'
+	$(PY) -m fuzz link --seconds $$(( $(SOAK_SECONDS) / 3 ))
+	$(PY) -m fuzz scene --seconds $$(( $(SOAK_SECONDS) / 3 ))
+	RCSDK_SOAK=1 $(PY) -m pytest -m soak
 
 # Regenerate the golden images of tests/golden/ (look at them before committing).
 golden: $(STAMP)
