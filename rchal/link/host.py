@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import threading
 import time
+import weakref
 from collections import deque
 from dataclasses import dataclass
 
@@ -78,7 +79,8 @@ class LinkClient(Transport):
                                  f"and at least {MIN_PAYLOAD}")
         self.payload = negotiated_payload(max_payload, self.info.max_payload, stream.byte_time)
         if keepalive > 0:
-            threading.Thread(target=self._keep_alive, args=(keepalive,), name="link-ping", daemon=True).start()
+            threading.Thread(target=self._keep_alive, args=(weakref.ref(self), keepalive, self._closed),
+                             name="link-ping", daemon=True).start()
 
     # Transport
     def read_regs(self, addr: int, count: int) -> np.ndarray:
@@ -151,24 +153,38 @@ class LinkClient(Transport):
             raise TransportError("the device answered the token challenge with a wrong proof: it does not "
                                  "hold the token (another server on that address?)")
 
-    def _keep_alive(self, interval: float) -> None:
-        """PING whenever the link has been idle ``interval`` seconds; stops on close, on a
-        device that does not know PING, or when the link fails (the next call reports it)."""
-        while not self._closed.wait(max(0.05, self._last_use + interval - time.monotonic())):
-            if time.monotonic() - self._last_use < interval or not self._lock.acquire(blocking=False):
-                continue
-            try:
-                if self._closed.is_set():
-                    return
-                answer = self._exchange(Op.PING, 0, 0, b"", 0, self.timeout)
-                self._last_use = time.monotonic()
-                self.pings += 1
-            except TransportError:
+    @staticmethod
+    def _keep_alive(ref: weakref.ref, interval: float, closed: threading.Event) -> None:
+        """PING whenever the link has been idle ``interval`` seconds (the thread's body).
+
+        It holds the client only by ``ref``, so a client dropped without ``close()`` is
+        collected and its pings stop, as its session should; it also stops on close, on a
+        device that does not know PING, and when the link fails (the next call reports it).
+        """
+        delay: float | None = interval
+        while delay is not None and not closed.wait(max(0.05, delay)):
+            client = ref()
+            if client is None:
                 return
-            finally:
-                self._lock.release()
-            if answer.kind != Kind.ACK:
-                return
+            delay = client._ping_if_idle(interval)
+            del client
+
+    def _ping_if_idle(self, interval: float) -> float | None:
+        """PING if idle for ``interval`` s; the seconds until the next look, or None to stop."""
+        idle = time.monotonic() - self._last_use
+        if idle < interval or not self._lock.acquire(blocking=False):
+            return interval - idle
+        try:
+            if self._closed.is_set():
+                return None
+            answer = self._exchange(Op.PING, 0, 0, b"", 0, self.timeout)
+            self._last_use = time.monotonic()
+            self.pings += 1
+        except TransportError:
+            return None
+        finally:
+            self._lock.release()
+        return interval if answer.kind == Kind.ACK else None
 
     def reset(self) -> None:
         """Ask the device to reset itself (TransportError if it cannot)."""

@@ -7,10 +7,12 @@ a fake device), every loop is bounded in count and time, and every adversary sto
 """
 from __future__ import annotations
 
+import gc
 import os
 import socket
 import threading
 import time
+import weakref
 from contextlib import contextmanager
 
 import numpy as np
@@ -227,3 +229,22 @@ def test_a_request_before_the_handshake_is_refused_with_a_reason() -> None:
         assert b"INFO" in answer.payload
         assert device.writes == []
 
+
+
+def test_a_client_dropped_without_close_is_collected_and_frees_the_device() -> None:
+    """The ping thread holds its client weakly: an abandoned client does not hold the device."""
+    with device_server(idle_timeout=0.5) as (host, port, _):
+        client = connect(host, port, keepalive=0.1)
+        client.read_regs(0, 1)
+        ref = weakref.ref(client)
+        del client
+        gc.collect()
+        assert ref() is None
+        deadline = time.monotonic() + 3
+        while True:
+            try:
+                assert legit_exchanges(host, port) < HOST_BUDGET
+                break
+            except TransportError:
+                assert time.monotonic() < deadline, "the abandoned session still holds the device"
+                time.sleep(0.1)
