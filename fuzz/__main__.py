@@ -6,8 +6,8 @@ from the original bytecode, and their branches are not seen). The kept corpus
 tests/corpus/TARGET (the cases ``make test`` replays) seeds the run; new inputs and any
 ``crash-*`` go to the working corpus (default out/corpus/TARGET). A crash, once fixed, is
 copied into tests/corpus/TARGET, and so are the new inputs of a run worth keeping (they are
-small). libFuzzer's ``-merge=1`` does not work here: it re-executes argv[0] as a program. libFuzzer's flags and more seed folders may
-follow ``--``.
+small). libFuzzer's ``-merge=1`` does not work here: it re-executes argv[0] as a program.
+libFuzzer's flags and more seed folders may follow ``--``.
 """
 from __future__ import annotations
 

@@ -283,7 +283,8 @@ _MERGED = (Reject.NO_SYNC, Reject.BAD_HEADER_CRC)
 def prepare() -> None:
     """Compile (or load from numba's cache) the decoder's bulk scan now, so that the first
     false magic on a live link does not pause its reader for the compile (about a second)."""
-    _scan_headers(np.frombuffer(bytearray(MAGIC * HEADER_SIZE), dtype=np.uint8), 1, _CRC_TABLE)  # as _next_candidate: writable
+    writable = np.frombuffer(bytearray(MAGIC * HEADER_SIZE), dtype=np.uint8)  # the type _next_candidate passes
+    _scan_headers(writable, 1, _CRC_TABLE)
 
 
 def work_bound(fed: int, parses: int) -> dict[str, int]:
