@@ -3,8 +3,9 @@
 numba's cache notices a change to the file of a jitted function but not to the files of the
 functions it calls (a callee inlined from another module keeps the stale code), so the SDK
 keys its cache folder by a hash of every ``.py`` file of the folders that hold jitted code
-(less the device server, which no kernel imports) and of ``rchal.spec``, whose constants the kernels freeze in as they compile
-(``JIT_SOURCES``, all their files whatever their layout): a changed byte in any of them is
+(less the device server, which no kernel imports) and of ``rchal.spec``, whose constants
+the kernels freeze in as they compile (``JIT_SOURCES``, all their files whatever their
+layout): a changed byte in any of them is
 a new folder, and stale code never runs. ``make``, the tests, the benches and a user's scripts
 all compute the same folder, so they share the compiled kernels.
 

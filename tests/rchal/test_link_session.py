@@ -231,7 +231,8 @@ def test_the_device_waits_for_a_register_field_with_its_own_timeout() -> None:
 
 def test_device_errors_and_refusals_name_the_request() -> None:
     with session(FakeDevice()) as (client, device, _):
-        with pytest.raises(TransportError, match=r"REG_WRITE at 0xbad0.*DEVICE_ERROR: RuntimeError: register 0xbad0 is cursed"):
+        with pytest.raises(TransportError,
+                           match=r"REG_WRITE at 0xbad0.*DEVICE_ERROR: RuntimeError: register 0xbad0 is cursed"):
             client.write_regs(0xBAD0, np.array([1], dtype=np.uint32))
         client.reset()
         assert device.resets == 1

@@ -60,7 +60,8 @@ def test_socket_url_with_no_server_says_what_to_start() -> None:
 
 
 def test_serial_url_on_a_missing_port_names_it() -> None:
-    with pytest.raises(StreamClosed, match=r"serial:///dev/rc-none\?baud=115200: cannot open serial port /dev/rc-none: .*No such file"):
+    with pytest.raises(StreamClosed, match=r"serial:///dev/rc-none\?baud=115200: "
+                                           r"cannot open serial port /dev/rc-none: .*No such file"):
         open_transport("serial:///dev/rc-none?baud=115200")
 
 
