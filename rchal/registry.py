@@ -18,11 +18,13 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 from importlib.metadata import entry_points
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping, TypeVar
 
 from .options import Option, OptionSet
 from .spec.registers import VARIANTS
 from .transport import Transport
+
+_T = TypeVar("_T")
 
 __all__ = ["PRECISION", "SCHEME_GROUP", "URL_OPTIONS", "WRAPPER_GROUP", "Registry", "Scheme", "Wrapper",
            "default_registry"]
@@ -80,9 +82,9 @@ class Registry:
     """
 
     def __init__(self, loaders: Mapping[str, Callable[[], Scheme]],
-                 wrapper_loaders: Mapping[str, Callable[[], Wrapper]] = ()) -> None:
+                 wrapper_loaders: Mapping[str, Callable[[], Wrapper]] | None = None) -> None:
         self._loaders = dict(sorted(loaders.items()))
-        self._wrapper_loaders = dict(sorted(dict(wrapper_loaders).items()))
+        self._wrapper_loaders = dict(sorted((wrapper_loaders or {}).items()))
         self._schemes: dict[str, Scheme] = {}
         self._wrappers: tuple[Wrapper, ...] | None = None
 
@@ -93,7 +95,7 @@ class Registry:
 
     @classmethod
     def of(cls, schemes: Iterable[Scheme], wrappers: Iterable[Wrapper] = ()) -> "Registry":
-        return cls({s.name: (lambda s=s: s) for s in schemes}, {w.option.name: (lambda w=w: w) for w in wrappers})
+        return cls({s.name: _constant(s) for s in schemes}, {w.option.name: _constant(w) for w in wrappers})
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -158,3 +160,8 @@ def _checked(obj, kind: type, name: str, group: str, name_of: Callable[[Any], st
 def default_registry() -> Registry:
     """The schemes and wrappers installed packages register (read once per process)."""
     return Registry.from_entry_points()
+
+
+def _constant(value: _T) -> Callable[[], _T]:
+    """A loader that returns an object already at hand."""
+    return lambda: value

@@ -68,5 +68,6 @@ def open_transport(url: str | None = None, registry: Registry | None = None) -> 
     except BaseException:
         transport.close()
         raise
-    transport.precision = values.get(PRECISION.name)
+    precision = values.get(PRECISION.name)
+    transport.precision = None if precision is None else str(precision)
     return transport

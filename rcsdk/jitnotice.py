@@ -140,6 +140,7 @@ class CompileNotice(event.Listener):
                 else:
                     text = self.text(now)
             if done:
+                assert idle is not None
                 if shown or idle - self._t0 >= self.merge_s:
                     self.show(text, True)
                     self.lines.append(text)

@@ -113,7 +113,8 @@ class LinkClient(Transport):
         return out
 
     def write_mem(self, addr: int, data: np.ndarray, progress: ProgressCallback | None = None) -> None:
-        raw = memoryview(data if isinstance(data, (bytes, bytearray)) else np.ascontiguousarray(data)).cast("B")
+        raw = (memoryview(data) if isinstance(data, (bytes, bytearray))
+               else np.ascontiguousarray(data).data).cast("B")
         _check_span("memory write", addr, len(raw))
         for start in range(0, len(raw), self.payload):
             chunk = raw[start:start + self.payload]

@@ -27,8 +27,8 @@ def registers_markdown() -> str:
     for r in RECORDS:
         out += [f"## {r.name} ({r.size} bytes)", "", r.doc, "",
                 "| stream bits | field | type | meaning |", "|---|---|---|---|"]
-        for f in r.fields:
-            out.append(f"| {f.bit}..{f.bit + f.width - 1} | {f.name} | {f.kind} | {f.doc} |")
+        for rf in r.fields:
+            out.append(f"| {rf.bit}..{rf.bit + rf.width - 1} | {rf.name} | {rf.kind} | {rf.doc} |")
         if r.constant:
             out.append("")
             out.append("Constant fields: " + ", ".join(f"{k} = {v}" for k, v in r.constant.items()))
