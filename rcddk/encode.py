@@ -15,15 +15,19 @@ import math
 import numpy as np
 
 from rchal.spec.numformats import f16_encode_array, f24_decode_array, f24_encode_array
-from rchal.spec.records import (F32_STATE_BYTES, F32_STATE_FRAME, F32_STATE_LIGHTS,
+from rchal.spec.records import (F24, F32, F32_STATE_BYTES, F32_STATE_FRAME, F32_STATE_LIGHTS,
                                 F32_STATE_MATERIALS, FRAME_F32, FRAME_F32_VALUES, GROUP_BOX_F32,
-                                LIGHT_F32, LIGHT_F32_VALUES, MATERIAL_COUNT, MATERIAL_F32,
-                                MATERIAL_F32_VALUES, PRIMITIVE_INFO, PRIMITIVE_INFO_F32, TRANSMIT,
-                                TRI_COEFFICIENTS, TRIANGLE, TRIANGLE_F32)
+                                INFO_VALUES, LIGHT_F32, LIGHT_F32_VALUES, MATERIAL_COUNT,
+                                MATERIAL_F32, MATERIAL_F32_VALUES, PRIMITIVE_INFO,
+                                PRIMITIVE_INFO_F32, TRANSMIT, TRI_COEFFICIENTS, TRIANGLE,
+                                TRIANGLE_F32, Record)
 from rchal.spec.registers import LIGHT, MATERIAL, OPTION
 from .scene import DIRECTIONAL, SPOT, Camera, Light, Material, TriangleSet
 
 DEGENERATE = 10000.0
+CHUNK = 8192
+"""Records encoded at a time: the numpy temporaries of a chunk stay in the CPU's cache (64k
+records in one piece spend about half their time in memory traffic)."""
 
 
 def f24_box_words(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -76,18 +80,64 @@ def wald_coefficients(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return coef, k.astype(np.uint32)
 
 
-def _flag_values(tris: TriangleSet) -> dict[str, np.ndarray]:
-    f = tris.flags
-    return dict(mat_index=tris.material, transmittance_shadow=f & 1, texture_only=(f >> 1) & 1,
-                texture_alpha_shadow=(f >> 2) & 1)
+def _flag_values(tris: TriangleSet, rows: slice) -> dict[str, np.ndarray]:
+    f = tris.flags[rows]
+    return dict(mat_index=tris.material[rows], transmittance_shadow=f & 1,
+                texture_only=(f >> 1) & 1, texture_alpha_shadow=(f >> 2) & 1)
+
+
+def _by_chunks(n: int, record: Record, encode) -> np.ndarray:
+    """(n, dwords) uint32: ``encode(rows)`` for each slice of CHUNK rows."""
+    out = np.empty((n, record.dwords), dtype=np.uint32)
+    for s in range(0, n, CHUNK):
+        rows = slice(s, min(n, s + CHUNK))
+        out[rows] = encode(rows)
+    return out
+
+
+def field_run(record: Record, names: tuple[str, ...]) -> tuple[int, int, str]:
+    """(first byte, bytes per field, kind) of the fields ``names`` of ``record``, which must
+    lie back to back from a byte boundary, all f24 (3 bytes each) or all f32 (4 bytes)."""
+    fs = [record.field(nm) for nm in names]
+    f0 = fs[0]
+    run = (f0.bit % 8 == 0 and f0.kind in (F24, F32) and f0.width in (24, 32)
+           and all(f.kind == f0.kind and f.width == f0.width and f.bit == f0.bit + i * f0.width
+                   for i, f in enumerate(fs)))
+    if not run:
+        raise ValueError(f"{record.name}: fields {', '.join(names)} are not a byte-aligned run of "
+                         f"equal f24 or f32 fields")
+    return f0.bit // 8, f0.width // 8, f0.kind
+
+
+def pack_run(record: Record, names: tuple[str, ...], values: np.ndarray, **others) -> np.ndarray:
+    """(N, dwords) uint32 records: the fields ``names`` from the columns of ``values`` (N, k)
+    floats, the other fields through ``record.pack(**others)``.
+
+    A run of f24 fields in the record's little-endian bit stream is the fields' 3-byte words
+    one after the other, so the whole run is encoded in one call and copied as bytes, in
+    place of one shift-and-or per field over every record.
+    """
+    n, k = values.shape
+    if k != len(names):
+        raise ValueError(f"{record.name}: {k} value columns for {len(names)} fields")
+    start, width, kind = field_run(record, names)
+    out = record.pack(n, **others).astype("<u4", copy=False)
+    if kind == F24:
+        words = f24_encode_array(values).astype("<u4", copy=False)
+    else:
+        words = np.ascontiguousarray(values, dtype="<f4").view("<u4")
+    raw = words.view(np.uint8).reshape(n, k, 4)[:, :, :width].reshape(n, k * width)
+    out.view(np.uint8).reshape(n, record.size)[:, start:start + k * width] |= raw
+    return out
 
 
 def triangle_records(tris: TriangleSet, record=TRIANGLE) -> np.ndarray:
     """(N, 8) uint32 triangle records (``record=TRIANGLE_F32``: (N, 10), the f32 format)."""
-    coef, k = wald_coefficients(tris.vertices)
-    return record.pack(len(tris), **{nm: coef[:, i].astype(np.float32)
-                                     for i, nm in enumerate(TRI_COEFFICIENTS)},
-                       axis=k, **_flag_values(tris))
+    def encode(rows: slice) -> np.ndarray:
+        coef, k = wald_coefficients(tris.vertices[rows])
+        return pack_run(record, TRI_COEFFICIENTS, coef.astype(np.float32), axis=k,
+                        **_flag_values(tris, rows))
+    return _by_chunks(len(tris), record, encode)
 
 
 def triangle_records_f32(tris: TriangleSet) -> np.ndarray:
@@ -95,22 +145,28 @@ def triangle_records_f32(tris: TriangleSet) -> np.ndarray:
     return triangle_records(tris, TRIANGLE_F32)
 
 
-def _info_values(tris: TriangleSet) -> dict[str, np.ndarray]:
-    n, uv = tris.normals, tris.uvs
-    vals = {f"n{i}_{c}": n[:, i, j] for i in range(3) for j, c in enumerate("xyz")}
-    vals.update({f"{c}{i}": uv[:, i, j] for i in range(3) for j, c in enumerate("uv")})
-    vals["base_lod"] = tris.base_lod
-    return vals
+def _info_values(tris: TriangleSet, rows: slice) -> np.ndarray:
+    """(R, 16) float32 columns in INFO_VALUES order: normals n{i}_{xyz}, u{i} v{i}, base_lod."""
+    nrm, uv = tris.normals[rows], tris.uvs[rows]
+    cols = {f"n{i}_{c}": nrm[:, i, j] for i in range(3) for j, c in enumerate("xyz")}
+    cols.update({f"{c}{i}": uv[:, i, j] for i in range(3) for j, c in enumerate("uv")})
+    cols["base_lod"] = tris.base_lod[rows]
+    out = np.empty((len(nrm), len(INFO_VALUES)), dtype=np.float32)
+    for j, name in enumerate(INFO_VALUES):
+        out[:, j] = cols[name]
+    return out
 
 
 def primitive_info_records(tris: TriangleSet) -> np.ndarray:
     """(N, 16) uint32 primitive info records."""
-    return PRIMITIVE_INFO.pack(len(tris), **_info_values(tris), **_flag_values(tris))
+    return _by_chunks(len(tris), PRIMITIVE_INFO, lambda rows: pack_run(
+        PRIMITIVE_INFO, INFO_VALUES, _info_values(tris, rows), **_flag_values(tris, rows)))
 
 
 def primitive_info_records_f32(tris: TriangleSet) -> np.ndarray:
     """(N, 16) uint32 primitive_info_f32 records (normals, uv, LOD base as float32)."""
-    return PRIMITIVE_INFO_F32.pack(len(tris), **_info_values(tris))
+    return _by_chunks(len(tris), PRIMITIVE_INFO_F32, lambda rows: pack_run(
+        PRIMITIVE_INFO_F32, INFO_VALUES, _info_values(tris, rows)))
 
 
 def group_records_f32(lo: np.ndarray, hi: np.ndarray, roots: np.ndarray) -> np.ndarray:
