@@ -58,11 +58,11 @@ class Region:
         if buf.size == 0:
             return 0
         fresh = max(0, end - max(offset, self.valid))
-        diff = np.flatnonzero(self.mirror[offset:end] != buf)
-        if diff.size == 0 and fresh == 0:
+        first, last = _first_last_difference(self.mirror[offset:end], buf)
+        if first < 0 and fresh == 0:
             return 0
-        lo = offset + (int(diff[0]) if diff.size else max(0, self.valid - offset))
-        hi = offset + (int(diff[-1]) + 1 if diff.size else 0)
+        lo = offset + (first if first >= 0 else max(0, self.valid - offset))
+        hi = offset + (last + 1 if first >= 0 else 0)
         hi = max(hi, end if fresh else hi)
         lo = lo // MEMORY_BURST * MEMORY_BURST
         hi = min(self.capacity, -(-hi // MEMORY_BURST) * MEMORY_BURST)
@@ -80,3 +80,31 @@ class Region:
         if self.addr is not None:
             self.heap.release(self.addr)
         self.addr, self.mirror, self.valid = None, np.zeros(0, dtype=np.uint8), 0
+
+
+def _first_last_difference(old: np.ndarray, new: np.ndarray) -> tuple[int, int]:
+    """First and last byte index where ``old`` and ``new`` differ, or (-1, -1).
+
+    Compared as 8-byte words where the length allows (the byte positions are then found
+    inside the first and last differing word), without listing every differing index.
+    """
+    n = old.size
+    words = n // 8
+    if words:
+        ne = old[:8 * words].view(np.uint64) != new[:8 * words].view(np.uint64)
+        if ne.any():
+            w0 = int(ne.argmax())
+            w1 = words - 1 - int(ne[::-1].argmax())
+            lo = 8 * w0 + int((old[8 * w0:8 * w0 + 8] != new[8 * w0:8 * w0 + 8]).argmax())
+            tail = old[8 * w1:8 * w1 + 8] != new[8 * w1:8 * w1 + 8]
+            hi = 8 * w1 + 7 - int(tail[::-1].argmax())
+        else:
+            lo = hi = -1
+    else:
+        lo = hi = -1
+    rest = np.flatnonzero(old[8 * words:] != new[8 * words:])
+    if rest.size:
+        hi = 8 * words + int(rest[-1])
+        if lo < 0:
+            lo = 8 * words + int(rest[0])
+    return lo, hi
