@@ -160,3 +160,88 @@ def test_box_rounding_examples():
     assert f24_decode_array(lw)[0] < -100000.7 and f24_decode_array(hw)[0] > 100000.7
     assert f24_decode_array(lw)[1] == 1.0 and f24_decode_array(hw)[1] == 2.0  # exact stays
     assert lw[2] == 0 and hw[2] == 0
+
+
+def test_pack_run_equals_the_spec_packer_field_by_field():
+    # the byte run of f24 (and f32) fields against Record.pack, one shift per field
+    from rchal.spec.records import INFO_VALUES, PRIMITIVE_INFO_F32, TRI_COEFFICIENTS, TRIANGLE_F32
+    from rcddk.encode import pack_run
+    rng = np.random.default_rng(5)
+    n = 300
+    for record, names in ((TRIANGLE, TRI_COEFFICIENTS), (TRIANGLE_F32, TRI_COEFFICIENTS),
+                          (PRIMITIVE_INFO, INFO_VALUES), (PRIMITIVE_INFO_F32, INFO_VALUES)):
+        vals = (rng.normal(size=(n, len(names))) * 10.0 ** rng.integers(-25, 25, (n, 1)))
+        vals = vals.astype(np.float32)
+        vals[0, 0], vals[1, 1] = 0.0, -0.0
+        others = {}
+        if "mat_index" in {f.name for f in record.fields}:
+            others = dict(mat_index=rng.integers(0, 512, n).astype(np.uint32),
+                          texture_only=rng.integers(0, 2, n).astype(np.uint32))
+        expect = record.pack(n, **{nm: vals[:, i] for i, nm in enumerate(names)}, **others)
+        assert np.array_equal(pack_run(record, names, vals, **others), expect), record.name
+
+
+def test_pack_run_refuses_fields_that_are_not_a_run():
+    import pytest
+    from rcddk.encode import field_run
+    with pytest.raises(ValueError, match="triangle: fields cd, bd"):
+        field_run(TRIANGLE, ("cd", "bd"))
+    with pytest.raises(ValueError, match="primitive_info"):
+        field_run(PRIMITIVE_INFO, ("base_lod", "mat_index"))
+
+
+def test_records_do_not_depend_on_the_chunking():
+    # a scene longer than several chunks: every record equals that triangle encoded alone
+    from rcddk.encode import CHUNK
+    rng = np.random.default_rng(11)
+    n = 2 * CHUNK + 37
+    v = rng.normal(size=(n, 3, 3)).astype(np.float32)
+    tris = TriangleSet(v, material=rng.integers(0, 512, n), flags=rng.integers(0, 8, n),
+                       uvs=rng.random((n, 3, 2)), base_lod=rng.random(n) * 4)
+    recs, infos = triangle_records(tris), primitive_info_records(tris)
+    for i in (0, CHUNK - 1, CHUNK, CHUNK + 1, 2 * CHUNK, n - 1):
+        one = TriangleSet(v[i:i + 1], material=tris.material[i:i + 1], flags=tris.flags[i:i + 1],
+                          normals=tris.normals[i:i + 1], uvs=tris.uvs[i:i + 1],
+                          base_lod=tris.base_lod[i:i + 1])
+        assert np.array_equal(recs[i], triangle_records(one)[0]), i
+        assert np.array_equal(infos[i], primitive_info_records(one)[0]), i
+    f = PRIMITIVE_INFO.unpack(infos)
+    assert np.array_equal(f["mat_index"], tris.material)
+    assert np.array_equal(f["u2"], f24_quantize_array(tris.uvs[:, 2, 0]))
+
+
+class _LogHal:
+    def __init__(self):
+        self.sent = []
+
+    def write_mem(self, addr, data):
+        self.sent.append((addr, bytes(data)))
+
+
+def test_region_sends_only_the_bursts_that_changed():
+    from rcddk.regions import Region
+    r = Region("node", _LogHal(), DeviceHeap(1 << 20))
+    r.ensure(10_000)
+    data = np.arange(10_000, dtype=np.uint32).view(np.uint8)[:10_000].copy()
+    assert r.write(0, data) == 10_048             # a fresh region: every burst, rounded up
+    r.hal.sent.clear()
+    assert r.write(0, data) == 0 and r.hal.sent == []
+    changed = data.copy()
+    changed[130] ^= 1              # burst 2 (128..191)
+    changed[9_000] ^= 1            # burst 140 (8960..9023)
+    assert r.write(0, changed) == 9024 - 128
+    assert [(a - r.addr, len(b)) for a, b in r.hal.sent] == [(128, 9024 - 128)]
+    assert r.hal.sent[0][1] == changed[128:9024].tobytes()
+
+
+def test_first_last_difference_against_a_listing_of_all_differences():
+    from rcddk.regions import _first_last_difference
+    rng = np.random.default_rng(2)
+    for size in (1, 7, 8, 9, 63, 64, 65, 1000):
+        for _ in range(30):
+            a = rng.integers(0, 4, size, dtype=np.uint8)
+            b = a.copy()
+            b[rng.random(size) < rng.choice([0.0, 0.01, 0.3])] += 1
+            d = np.flatnonzero(a != b)
+            expect = (int(d[0]), int(d[-1])) if d.size else (-1, -1)
+            assert _first_last_difference(a, b) == expect, (size, d)
