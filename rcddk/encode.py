@@ -95,39 +95,52 @@ def _by_chunks(n: int, record: Record, encode) -> np.ndarray:
     return out
 
 
-def field_run(record: Record, names: tuple[str, ...]) -> tuple[int, int, str]:
-    """(first byte, bytes per field, kind) of the fields ``names`` of ``record``, which must
-    lie back to back from a byte boundary, all f24 (3 bytes each) or all f32 (4 bytes)."""
+def field_run(record: Record, names: tuple[str, ...]) -> tuple[int, str]:
+    """(first DWORD, kind) of the fields ``names`` of ``record``, which must lie back to back
+    from a DWORD boundary, all f24 (24 bits each) or all f32 (32 bits)."""
     fs = [record.field(nm) for nm in names]
     f0 = fs[0]
-    run = (f0.bit % 8 == 0 and f0.kind in (F24, F32) and f0.width in (24, 32)
+    run = (f0.bit % 32 == 0 and f0.kind in (F24, F32) and f0.width in (24, 32)
            and all(f.kind == f0.kind and f.width == f0.width and f.bit == f0.bit + i * f0.width
                    for i, f in enumerate(fs)))
     if not run:
-        raise ValueError(f"{record.name}: fields {', '.join(names)} are not a byte-aligned run of "
+        raise ValueError(f"{record.name}: fields {', '.join(names)} are not a DWORD-aligned run of "
                          f"equal f24 or f32 fields")
-    return f0.bit // 8, f0.width // 8, f0.kind
+    return f0.bit // 32, f0.kind
+
+
+def f24_stream(values: np.ndarray) -> np.ndarray:
+    """(N, ceil(3k / 4)) uint32: the f24 words of the k columns of ``values`` packed back to
+    back as the records' little-endian bit stream lays them (four fields in three DWORDs)."""
+    n, k = values.shape
+    groups = -(-k // 4)
+    w = np.zeros((n, 4 * groups), dtype=np.uint32)      # f24(0.0) = 0 pads the last group
+    w[:, :k] = f24_encode_array(values)
+    w = w.reshape(n, groups, 4)
+    out = np.empty((n, groups, 3), dtype=np.uint32)
+    out[..., 0] = w[..., 0] | (w[..., 1] << 24)
+    out[..., 1] = (w[..., 1] >> 8) | (w[..., 2] << 16)
+    out[..., 2] = (w[..., 2] >> 16) | (w[..., 3] << 8)
+    return out.reshape(n, 3 * groups)[:, :-(-3 * k // 4)]
 
 
 def pack_run(record: Record, names: tuple[str, ...], values: np.ndarray, **others) -> np.ndarray:
     """(N, dwords) uint32 records: the fields ``names`` from the columns of ``values`` (N, k)
     floats, the other fields through ``record.pack(**others)``.
 
-    A run of f24 fields in the record's little-endian bit stream is the fields' 3-byte words
-    one after the other, so the whole run is encoded in one call and copied as bytes, in
-    place of one shift-and-or per field over every record.
+    A run of equal fields is encoded in one call and laid into whole DWORDs, in place of one
+    shift-and-or per field over every record.
     """
     n, k = values.shape
     if k != len(names):
         raise ValueError(f"{record.name}: {k} value columns for {len(names)} fields")
-    start, width, kind = field_run(record, names)
-    out = record.pack(n, **others).astype("<u4", copy=False)
+    start, kind = field_run(record, names)
+    out = record.pack(n, **others)
     if kind == F24:
-        words = f24_encode_array(values).astype("<u4", copy=False)
+        run = f24_stream(values)
     else:
-        words = np.ascontiguousarray(values, dtype="<f4").view("<u4")
-    raw = words.view(np.uint8).reshape(n, k, 4)[:, :, :width].reshape(n, k * width)
-    out.view(np.uint8).reshape(n, record.size)[:, start:start + k * width] |= raw
+        run = np.ascontiguousarray(values, dtype=np.float32).view(np.uint32)
+    out[:, start:start + run.shape[1]] |= run
     return out
 
 

@@ -184,7 +184,7 @@ def test_pack_run_equals_the_spec_packer_field_by_field():
 def test_pack_run_refuses_fields_that_are_not_a_run():
     import pytest
     from rcddk.encode import field_run
-    with pytest.raises(ValueError, match="triangle: fields cd, bd"):
+    with pytest.raises(ValueError, match="triangle: fields cd, bd are not a DWORD-aligned run"):
         field_run(TRIANGLE, ("cd", "bd"))
     with pytest.raises(ValueError, match="primitive_info"):
         field_run(PRIMITIVE_INFO, ("base_lod", "mat_index"))
