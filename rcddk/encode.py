@@ -26,8 +26,8 @@ from .scene import DIRECTIONAL, SPOT, Camera, Light, Material, TriangleSet
 
 DEGENERATE = 10000.0
 CHUNK = 8192
-"""Records encoded at a time: the numpy temporaries of a chunk stay in the CPU's cache (64k
-records in one piece spend about half their time in memory traffic)."""
+"""Records encoded at a time, so that the numpy temporaries of a chunk stay in the CPU's cache
+(a large scene encoded in one piece is bound by memory traffic)."""
 
 
 def f24_box_words(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
