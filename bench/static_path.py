@@ -226,7 +226,7 @@ def _profile_table(prof: cProfile.Profile, title: str, keep, limit: int = 12,
     st = pstats.Stats(prof)
     total = max(st.total_tt, 1e-12)
     rows = []
-    for (file, line, name), (cc, nc, tt, ct, _callers) in st.stats.items():
+    for (file, line, name), (_cc, nc, tt, ct, _callers) in st.stats.items():
         if keep(file, name):
             rows.append((tt if by_own else ct, ct, tt, nc,
                          f"{os.path.relpath(file) if os.path.isabs(file) else file}:{line}({name})"))
