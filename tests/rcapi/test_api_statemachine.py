@@ -185,9 +185,11 @@ class ApiMachine(RuleBasedStateMachine):
             expect = RC_INVALID_VALUE
         else:
             expect = RC_NO_ERROR
-            if a.enabled and a.pointer is not None and count >= 3:
+            # the vertices of the mode's complete primitives are read; a partial one reads none
+            used = {RC_TRIANGLES: count // 3 * 3, RC_QUADS: count // 4 * 4}.get(mode, count if count >= 3 else 0)
+            if a.enabled and a.pointer is not None and used:
                 nbytes = a.pointer.nbytes
-                last = first + count - 1
+                last = first + used - 1
                 if last * a.effective_stride + a.size * 4 * (1 if a.type == RC_FLOAT else 0.5) > nbytes:
                     expect = RC_INVALID_VALUE
         self.call("rcDrawArrays", mode, first, count, expect=expect)
