@@ -215,6 +215,9 @@ RC_EXTENSIONS = 0x1F03
 # Extension RC_SIMX_precision (this project, docs/api.md): rcGetString names the device
 # model's active precision variant ("f24", "f24x", "f32" or "f64")
 RC_PRECISION_SIMX = 0x1F10
+# This project's rcMinDistance (docs/api.md): the minimum hit distance, a pname of
+# rcGetFloatv / rcGetFixedv; 0x1F20 lies outside every range the vendor's constants use
+RC_MIN_DISTANCE = 0x1F20
 
 # Texture units
 RC_TEXTURE0 = 0x84C0

@@ -132,7 +132,7 @@ def _options(ctx) -> Options:
     return Options(shadow=o.shadow, color_shadow=o.color_shadow, lod=o.lod,
                    ray_bounce=o.depth_bounce, threshold_weight=o.threshold_weight,
                    background=tuple(o.clear_color[:3]), super_sampling=bool(ss),
-                   adaptive_render=bool(adaptive), adaptive_size=size,
+                   adaptive_render=bool(adaptive), adaptive_size=size, min_dist=o.min_dist,
                    extra={"clear_alpha": o.clear_color[3]})
 
 

@@ -1,5 +1,6 @@
 """Capabilities, hints and render options (API.md 5, 11): rcEnable / rcDisable /
-rcIsEnabled, rcHint, rcDepthBounce, rcClearColor, rcClear.
+rcIsEnabled, rcHint, rcDepthBounce, rcClearColor, rcClear, and this project's
+rcMinDistance (the hardware's minimum hit distance, AST.min_dist).
 
 Global options (shadows, LOD, ray depth, threshold, background) go to the driver's
 ``Options`` at each frame; the three per-primitive RC_USE_* flags are latched into the
@@ -8,7 +9,8 @@ texture slots; RC_LIGHTi / RC_LIGHTING the lights.
 """
 from __future__ import annotations
 
-from rcddk.scene import FLAG_TEXTURE_ALPHA_SHADOW, FLAG_TEXTURE_ONLY, FLAG_TRANSMITTANCE_SHADOW
+from rcddk.scene import (FLAG_TEXTURE_ALPHA_SHADOW, FLAG_TEXTURE_ONLY, FLAG_TRANSMITTANCE_SHADOW,
+                         MIN_DIST_DEFAULT, MIN_DIST_RANGE)
 
 from . import args
 from .arrays import KINDS
@@ -21,7 +23,7 @@ from .constants import (RC_DONT_CARE, RC_FASTEST, RC_FASTEST_AND_NICEST, RC_LIGH
                         RC_USE_TEXTURE_ALPHA_SHADOW, RC_USE_TEXTURE_ONLY,
                         RC_USE_TRANSMITTANCE_SHADOW)
 from .entry import api
-from .errors import constant_name, invalid_enum
+from .errors import constant_name, invalid_enum, invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 
 MAX_DEPTH_BOUNCE = 14
@@ -51,6 +53,7 @@ class OptionState:
         self.rendering = RENDERING_MODES[RC_DONT_CARE]
         self.depth_bounce = 10
         self.clear_color = (0.0, 0.0, 0.0, 0.0)
+        self.min_dist = MIN_DIST_DEFAULT
 
 
 def _set_cap(ctx, cap, on: bool) -> None:
@@ -166,6 +169,26 @@ def rcClearColor(ctx, red, green, blue, alpha) -> None:
 @api
 def rcClearColorx(ctx, red, green, blue, alpha) -> None:
     ctx.options.clear_color = tuple(args.fixed(c) for c in (red, green, blue, alpha))
+
+
+def _min_distance(ctx, d: float) -> None:
+    lo, hi = MIN_DIST_RANGE
+    if not lo <= d <= hi:
+        raise invalid_value(f"distance {d}: must be within the f24 range [2^-62, {hi:g}]")
+    ctx.options.min_dist = d
+
+
+@api
+def rcMinDistance(ctx, distance) -> None:
+    """The minimum hit distance: a hit nearer than it to a ray's origin is ignored (the
+    device keeps the power of two at or below ``distance``; default 2^-15)."""
+    _min_distance(ctx, args.number(distance, "distance"))
+
+
+@api
+def rcMinDistancex(ctx, distance) -> None:
+    """rcMinDistance with a fixed-point (S15.16) distance."""
+    _min_distance(ctx, args.fixed(distance, "distance"))
 
 
 @api

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from rcddk.scene import programmed_min_dist
+
 from . import args, constants as C
 from .arrays import KINDS
 from .constants import (RC_EXTENSIONS, RC_PRECISION_SIMX, RC_RENDERER, RC_VENDOR, RC_VERSION)
@@ -111,6 +113,7 @@ def state_values(ctx, pname: int) -> tuple[np.ndarray, str]:
         C.RC_TEXTURE_BINDING_2D: ((ctx.textures.current.name,), "int"),
         C.RC_MATRIX_MODE: ((ctx.matrices.mode,), "int"),
         C.RC_VIEWPORT: (tuple(ctx.camera.viewport), "int"),
+        C.RC_MIN_DISTANCE: ((programmed_min_dist(ctx.options.min_dist),), "float"),
     }
     if pname in table:
         v, kind = table[pname]

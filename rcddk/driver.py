@@ -30,15 +30,14 @@ from .encode import (f24_box_words, frame_values, light_block, material_block, o
 from .heap import DeviceHeap
 from .kdtree import KdTree, build_kdtree
 from .regions import Region
-from .scene import DEFAULT_LIGHT, Camera, Light, Material, Options, TriangleSet
+from .scene import (DEFAULT_LIGHT, Camera, Light, Material, Options, TriangleSet, min_dist_word,
+                    programmed_min_dist)
 from .simx import F32_VARIANTS, DeviceError, GroupBoxes, Simx
 
 __all__ = ["DeviceError", "Driver", "FrameTimes", "FRAME_TIMEOUT", "MAX_RESOLUTION"]
 
 FRAME_TIMEOUT = 30.0
 MAX_RESOLUTION = 2048
-MIN_DIST = 0x300000  # AST.min_dist as the vendor DDK writes it (2^-15)
-MIN_DIST_VALUE = 2.0 ** -15
 
 
 def _round_up(x: int, m: int) -> int:
@@ -162,7 +161,7 @@ class Driver:
     def _init_registers(self) -> None:
         for name, m in self.materials.items():
             self.hal.write_block(MATERIAL, material_block(m), name)
-        self.hal.write_block(AST, _ast_words(1, 0, np.zeros(3), np.zeros(3)))
+        self.hal.write_block(AST, _ast_words(1, 0, np.zeros(3), np.zeros(3), self.options.min_dist))
 
     # static scene
     @labelled
@@ -250,7 +249,7 @@ class Driver:
                 f32.write_f32_triangles(dyn.tris, dyn.prim_start)
             lo, hi = _tree_box(first)
             frame = frame_values(self.camera, self.options, self.width, self.height, lo, hi,
-                                 MIN_DIST_VALUE)
+                                 programmed_min_dist(self.options.min_dist))
             f32.write_f32_frame(frame, self.lights or [DEFAULT_LIGHT], self.materials, groups)
         times.upload = time.perf_counter() - t1
         t2 = time.perf_counter()
@@ -274,7 +273,7 @@ class Driver:
             self.hal.write_block(LIGHT, light_block(light), i)
         lo, hi = _tree_box(first)
         root = first.node_start if first is not None else 0
-        self.hal.write_block(AST, _ast_words(2 if grouped else 1, root, lo, hi))
+        self.hal.write_block(AST, _ast_words(2 if grouped else 1, root, lo, hi, self.options.min_dist))
         cfg: dict[str, int] = {k: self._region_addr(k)
                                for k in ("node", "primitive", "list", "transmit", "primitive_info")}
         cfg.update(texture=0, framebuffer_0=self._fb_addr, framebuffer_1=self._fb_addr)
@@ -326,13 +325,13 @@ def _tree_box(e: _Encoded | None) -> tuple[np.ndarray, np.ndarray]:
     return (e.tree.box_min, e.tree.box_max) if e is not None else (np.zeros(3), np.zeros(3))
 
 
-def _ast_words(n: int, root: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+def _ast_words(n: int, root: int, lo: np.ndarray, hi: np.ndarray, min_dist: float) -> np.ndarray:
     words = AST.pack({"def_list_num": n, "def_list_addr": 0, "root_index": int(root)})
     lw, hw = f24_box_words(lo, hi)
     for i, c in enumerate("xyz"):
         words[AST.field(f"min_{c}").word] = lw[i]
         words[AST.field(f"max_{c}").word] = hw[i]
-    words[AST.field("min_dist").word] = MIN_DIST
+    words[AST.field("min_dist").word] = min_dist_word(min_dist)
     return words
 
 

@@ -8,7 +8,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
+
+from rchal.spec.numformats import F24_MAX, F24_MIN_POSITIVE, f24_decode, f24_encode
 
 FLAG_TRANSMITTANCE_SHADOW, FLAG_TEXTURE_ONLY, FLAG_TEXTURE_ALPHA_SHADOW = 1, 2, 4
 
@@ -134,9 +138,35 @@ class Camera:
     view_height: float = 0.828427200
 
 
+MIN_DIST_DEFAULT = 2.0 ** -15
+"""The minimum hit distance the vendor's DDK programs at creation (AST.min_dist 0x300000)."""
+MIN_DIST_RANGE = (F24_MIN_POSITIVE, F24_MAX)
+"""The distances AST.min_dist can hold: the positive f24 range."""
+F24_EXPONENT_BITS = 0x7F0000
+
+
+def min_dist_word(d: float) -> int:
+    """The AST.min_dist word for a minimum hit distance ``d``.
+
+    The register's header says only the exponent field (bits 22:16) counts, so the word
+    keeps the exponent alone: ``d`` rounded down to a power of two. ``d`` must be a finite
+    number in the f24 range [2^-62, F24_MAX]."""
+    if not (math.isfinite(d) and MIN_DIST_RANGE[0] <= d <= MIN_DIST_RANGE[1]):
+        raise ValueError(f"min_dist {d}: expected a finite distance in the f24 range "
+                         f"[2^-62, {F24_MAX:g}]")
+    return f24_encode(d) & F24_EXPONENT_BITS
+
+
+def programmed_min_dist(d: float) -> float:
+    """The minimum hit distance the device uses for ``d``: the power of two that
+    ``min_dist_word`` keeps."""
+    return f24_decode(min_dist_word(d))
+
+
 @dataclass
 class Options:
-    """Render options (OPTION register)."""
+    """Render options (OPTION register; ``min_dist`` goes to AST.min_dist, rounded down to a
+    power of two by ``min_dist_word``)."""
 
     shadow: bool = True
     color_shadow: bool = True
@@ -147,4 +177,5 @@ class Options:
     super_sampling: bool = False
     adaptive_render: bool = False
     adaptive_size: int = 0
+    min_dist: float = MIN_DIST_DEFAULT
     extra: dict = field(default_factory=dict)

@@ -24,7 +24,7 @@ a 4x larger offset multiplies them instead: 0.90%), so the remedy is the applica
 minimum distance matched to the scene's scale.
 
 Bounds: f24 and f24x between MIN_SHARE and MAX_SHARE (the measurements with a margin of
-2.5 each way); f32 at most one pixel; with min_dist 2^-10, f24 at most one pixel.
+2.5 each way); f32 at most one pixel; with rcMinDistance(2^-10), f24 at most one pixel.
 """
 from __future__ import annotations
 
@@ -49,12 +49,15 @@ def fine_sphere() -> tuple[np.ndarray, np.ndarray]:
     return verts, normals
 
 
-def render_variants(variants) -> dict[str, np.ndarray]:
+def render_variants(variants, min_distance: float | None = None) -> dict[str, np.ndarray]:
     """Channel sums (H, W) of the ambient-only f64 frame ("ambient") and of the lit frame in
-    f64 and in each variant, the sphere uploaded once (set_precision keeps the scene)."""
+    f64 and in each variant, the sphere uploaded once (set_precision keeps the scene);
+    ``min_distance`` is given to rcMinDistance when not None."""
     verts, normals = fine_sphere()
     out = {}
     with Context(W, H, device="inproc://", precision="f64") as ctx:
+        if min_distance is not None:
+            rcMinDistance(min_distance)
         rcViewport(0, 0, W, H)
         rcuPerspective(35.0, W / H, 0.1, 100.0)
         rcuLookAt(*EYE, 0, 0, 0, 0, 1, 0)
@@ -118,12 +121,8 @@ def test_f32_has_no_speckles(frames):
     assert share <= ONE_PIXEL
 
 
-def test_a_larger_min_distance_removes_them(monkeypatch):
-    """The cause: AST.min_dist (the driver's 2^-15) below the shadow-ray origin offset."""
-    import rcddk.driver as driver
-    from rchal.spec.numformats import f24_decode, f24_encode
-    word = f24_encode(2.0 ** -10)
-    monkeypatch.setattr(driver, "MIN_DIST", word)
-    monkeypatch.setattr(driver, "MIN_DIST_VALUE", float(f24_decode(word)))
-    share, _ = speckled_share(render_variants(("f24",)), "f24")
+def test_a_larger_min_distance_removes_them():
+    """The cause: AST.min_dist (the driver's 2^-15) below the shadow-ray origin offset; the
+    application's remedy is rcMinDistance."""
+    share, _ = speckled_share(render_variants(("f24",), min_distance=2.0 ** -10), "f24")
     assert share <= ONE_PIXEL
