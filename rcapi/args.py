@@ -15,7 +15,7 @@ import numbers
 
 import numpy as np
 
-from .errors import invalid_value
+from .errors import invalid_value, shown
 
 FIXED_ONE = 65536.0
 F32_MAX = float(np.finfo(np.float32).max)
@@ -25,8 +25,8 @@ def enum(value, what: str = "enum") -> int:
     """An RCenum / RCuint / RCint argument: a Python or numpy integer (bool included)."""
     if isinstance(value, (numbers.Integral, np.integer)):
         return int(value)
-    raise TypeError(f"{what} must be an integer (an RC_* constant), not {type(value).__name__} "
-                    f"{value!r}")
+    raise TypeError(f"{what} must be an integer (an enum such as RC_FLOAT, or a count), not "
+                    f"{type(value).__name__} {shown(value)}")
 
 
 integer = enum
@@ -39,7 +39,7 @@ def number(value, what: str = "argument") -> float:
         if not abs(v) <= F32_MAX:
             raise invalid_value(f"{what} {v}: a float argument must be finite (|value| <= {F32_MAX:g})")
         return v
-    raise TypeError(f"{what} must be a number, not {type(value).__name__} {value!r}")
+    raise TypeError(f"{what} must be a number, not {type(value).__name__} {shown(value)}")
 
 
 def finite(a: np.ndarray) -> bool:
@@ -89,7 +89,7 @@ def values(params, n: int, kind: str, what: str = "params") -> np.ndarray:
             raise TypeError(f"{what} must be an array of numbers, not {type(params).__name__}")
         if isinstance(params, (numbers.Number, np.generic)):
             raise TypeError(f"{what} must be an array of numbers (a sequence), not a scalar "
-                            f"{params!r}; use the scalar form of the function")
+                            f"{shown(params)}; use the scalar form of the function")
         try:
             a = np.asarray(params)
         except (TypeError, ValueError) as e:

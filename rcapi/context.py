@@ -16,6 +16,8 @@ records the frame (``last_frame``) but renders nothing (for tests of the geometr
 the argument, else the URL's ``?precision=``, else ``RC_PRECISION``, else the device's own
 (f24 by default); ``set_precision`` switches it later without a new scene upload, and
 ``rcGetString(RC_PRECISION_SIMX)`` names the active one.
+``error_checking=True`` (default: on when ``RC_ERROR_CHECKING`` is 1) raises every API
+error as ``rcapi.RCError`` at the failing call instead of recording it for rcGetError.
 """
 from __future__ import annotations
 
@@ -39,11 +41,22 @@ from .options import OptionState
 from .textures import TextureState
 
 PRECISION_ENV = "RC_PRECISION"
+ERROR_CHECKING_ENV = "RC_ERROR_CHECKING"
+
+
+def _error_checking(asked: bool | None) -> bool:
+    if asked is not None:
+        return bool(asked)
+    v = os.environ.get(ERROR_CHECKING_ENV, "0")
+    if v not in ("0", "1"):
+        raise ValueError(f"{ERROR_CHECKING_ENV}={v!r}: expected 0 or 1")
+    return v == "1"
 
 
 class Context:
     def __init__(self, width: int = 800, height: int = 480, device: str | None = None,
-                 render: bool = True, precision: str | None = None) -> None:
+                 render: bool = True, precision: str | None = None,
+                 error_checking: bool | None = None) -> None:
         if not (isinstance(width, int) and isinstance(height, int)):
             raise TypeError(f"context size must be integers, not {width!r} x {height!r}")
         if not (1 <= width <= MAX_VIEWPORT and 1 <= height <= MAX_VIEWPORT):
@@ -52,6 +65,7 @@ class Context:
             raise ValueError(f"precision {precision!r}: expected one of {', '.join(VARIANTS)}")
         self.width, self.height = width, height
         self.closed = False
+        self.error_checking = _error_checking(error_checking)
         self.errors = ErrorSlot()
         self.matrices = MatrixState()
         self.camera = CameraState(width, height)

@@ -5,7 +5,9 @@ concern, and registered with ``@api``. ``rcapi.functions`` turns every registere
 into a module-level ``rcName(...)`` acting on the calling thread's current context, and a
 ``Context`` exposes the same functions as methods (``ctx.rcName(...)``). The dispatcher
 refuses a closed context (``ContextClosed``), records an ``RCError`` in the context's
-error slot and returns the function's error value.
+error slot and returns the function's error value, or, on a context with error checking
+on (``Context(error_checking=True)``, ``RC_ERROR_CHECKING=1``), raises it to the caller
+with the call's name.
 
 The current context is per thread, as EGL's ``eglMakeCurrent`` makes it: a context made
 or entered (``with``) in one thread is current in that thread only, so two threads with
@@ -41,6 +43,9 @@ def api(fn: Callable[..., Any] | None = None, *, on_error: Any = None):
                 with api_call(f.__name__, args, kwargs):  # for command-stream captures
                     return f(ctx, *args, **kwargs)
             except RCError as e:
+                if ctx.error_checking:
+                    ctx.errors.raised(e.why)
+                    raise RCError(e.code, e.why, call=f.__name__) from None
                 ctx.errors.record(e.code, e.why)
                 return on_error(*args, **kwargs) if callable(on_error) else on_error
         if f.__name__ in REGISTRY:

@@ -1,4 +1,4 @@
-"""Queries (API.md 10): rcGetError, rcGetString, rcGetPointerv and rcGetBooleanv /
+"""Queries (API.md 10): rcGetError, rcGetErrorReason, rcGetString, rcGetPointerv and rcGetBooleanv /
 rcGetIntegerv / rcGetFloatv / rcGetFixedv.
 
 Every pname has a kind that decides the conversions of API.md 10.1: "int" (names, enums,
@@ -188,6 +188,14 @@ def rcGetPointerv(ctx, pname):
 @api
 def rcGetError(ctx) -> int:
     return ctx.errors.take()
+
+
+@api
+def rcGetErrorReason(ctx) -> str:
+    """The reason of the last error this context reported (the one rcGetError returns or
+    returned, or the last one raised with error checking on); "" before any. rcGetError
+    does not clear it."""
+    return ctx.errors.reason
 
 
 @api
