@@ -20,12 +20,12 @@ import numpy as np
 
 from . import args, typed
 from .buffers import raw_bytes
-from .constants import (RC_ARRAY_BUFFER, RC_BYTE, RC_COLOR_ARRAY, RC_FIXED, RC_FLOAT,
+from .constants import (RC_ARRAY_BUFFER, RC_COLOR_ARRAY, RC_FIXED, RC_FLOAT,
                         RC_MATRIX_INDEX_ARRAY_OES, RC_NORMAL_ARRAY, RC_POINT_SIZE_ARRAY_OES,
-                        RC_SHORT, RC_TEXTURE_COORD_ARRAY, RC_UNSIGNED_BYTE, RC_UNSIGNED_INT,
-                        RC_UNSIGNED_SHORT, RC_VERTEX_ARRAY, RC_WEIGHT_ARRAY_OES)
+                        RC_TEXTURE_COORD_ARRAY, RC_VERTEX_ARRAY, RC_WEIGHT_ARRAY_OES)
+from .accepted import Enums
 from .entry import api
-from .errors import constant_name, invalid_enum, invalid_operation, invalid_value
+from .errors import invalid_operation, invalid_value
 from .typed import DTYPES
 
 
@@ -33,24 +33,34 @@ from .typed import DTYPES
 class ArrayKind:
     name: str
     sizes: tuple[int, ...]
-    types: tuple[int, ...]
+    types: Enums
     normalized: bool
     default_size: int
     needs_palette: bool = False
 
 
+def _types(kind: str, names: str) -> Enums:
+    return Enums.of(f"{kind} array type", names)
+
+
 KINDS = {
-    RC_VERTEX_ARRAY: ArrayKind("vertex", (2, 3, 4), (RC_BYTE, RC_SHORT, RC_FIXED, RC_FLOAT), False, 4),
-    RC_NORMAL_ARRAY: ArrayKind("normal", (3,), (RC_BYTE, RC_SHORT, RC_FIXED, RC_FLOAT), True, 3),
-    RC_TEXTURE_COORD_ARRAY: ArrayKind("texcoord", (2, 3, 4), (RC_BYTE, RC_SHORT, RC_FIXED, RC_FLOAT),
-                                      False, 4),
-    RC_COLOR_ARRAY: ArrayKind("color", (4,), (RC_BYTE, RC_UNSIGNED_BYTE, RC_SHORT, RC_UNSIGNED_SHORT,
-                                              RC_FIXED, RC_FLOAT), True, 4),
+    RC_VERTEX_ARRAY: ArrayKind("vertex", (2, 3, 4), _types("vertex", "RC_BYTE RC_SHORT RC_FIXED RC_FLOAT"),
+                               False, 4),
+    RC_NORMAL_ARRAY: ArrayKind("normal", (3,), _types("normal", "RC_BYTE RC_SHORT RC_FIXED RC_FLOAT"),
+                               True, 3),
+    RC_TEXTURE_COORD_ARRAY: ArrayKind("texcoord", (2, 3, 4),
+                                      _types("texcoord", "RC_BYTE RC_SHORT RC_FIXED RC_FLOAT"), False, 4),
+    RC_COLOR_ARRAY: ArrayKind("color", (4,), _types("color", """RC_BYTE RC_UNSIGNED_BYTE RC_SHORT
+                                                    RC_UNSIGNED_SHORT RC_FIXED RC_FLOAT"""), True, 4),
     RC_MATRIX_INDEX_ARRAY_OES: ArrayKind("matrix index", tuple(range(1, 129)),
-                                         (RC_UNSIGNED_BYTE, RC_UNSIGNED_INT), False, 0, True),
-    RC_WEIGHT_ARRAY_OES: ArrayKind("weight", tuple(range(1, 129)), (RC_FIXED, RC_FLOAT), False, 0, True),
+                                         _types("matrix index", "RC_UNSIGNED_BYTE RC_UNSIGNED_INT"),
+                                         False, 0, True),
+    RC_WEIGHT_ARRAY_OES: ArrayKind("weight", tuple(range(1, 129)), _types("weight", "RC_FIXED RC_FLOAT"),
+                                   False, 0, True),
 }
-CLIENT_STATES = tuple(KINDS) + (RC_POINT_SIZE_ARRAY_OES,)
+CLIENT_STATES = Enums.of("client array", """RC_VERTEX_ARRAY RC_NORMAL_ARRAY RC_TEXTURE_COORD_ARRAY
+    RC_COLOR_ARRAY RC_MATRIX_INDEX_ARRAY_OES RC_WEIGHT_ARRAY_OES RC_POINT_SIZE_ARRAY_OES""",
+                         doc="RC_POINT_SIZE_ARRAY_OES is accepted and has no effect")
 
 
 class ClientArray:
@@ -174,13 +184,10 @@ def read(ctx, which: int, indices: np.ndarray) -> np.ndarray:
 # entry points
 
 def _client_state(array) -> int:
-    array = args.enum(array, "array")
-    if array not in CLIENT_STATES:
-        raise invalid_enum(f"client array {constant_name(array)}")
-    return array
+    return CLIENT_STATES.check(args.enum(array, "array"))
 
 
-@api
+@api(accepts={"array": CLIENT_STATES})
 def rcEnableClientState(ctx, array) -> None:
     array = _client_state(array)
     if array == RC_POINT_SIZE_ARRAY_OES:
@@ -189,7 +196,7 @@ def rcEnableClientState(ctx, array) -> None:
         ctx.arrays[array].enabled = True
 
 
-@api
+@api(accepts={"array": CLIENT_STATES})
 def rcDisableClientState(ctx, array) -> None:
     array = _client_state(array)
     if array == RC_POINT_SIZE_ARRAY_OES:
@@ -204,9 +211,7 @@ def set_pointer(ctx, which: int, size, type_, stride, pointer) -> None:
     if kind.needs_palette and not ctx.matrices.palette_enabled:
         raise invalid_operation(f"{kind.name} pointer while the matrix palette is disabled")
     size, type_, stride = args.integer(size, "size"), args.enum(type_, "type"), args.integer(stride, "stride")
-    if type_ not in kind.types:
-        raise invalid_enum(f"{kind.name} array type {constant_name(type_)}: one of "
-                           f"{', '.join(constant_name(t) for t in kind.types)}")
+    kind.types.check(type_)
     if size not in kind.sizes:
         raise invalid_value(f"{kind.name} array size {size}: expected one of {kind.sizes[0]}.."
                             f"{kind.sizes[-1]}" if len(kind.sizes) > 1 else
@@ -239,31 +244,31 @@ def set_pointer(ctx, which: int, size, type_, stride, pointer) -> None:
         a.pointer, a.buffer, a.offset = pointer, 0, 0
 
 
-@api
+@api(accepts={"type": KINDS[RC_VERTEX_ARRAY].types})
 def rcVertexPointer(ctx, size, type, stride, pointer) -> None:
     set_pointer(ctx, RC_VERTEX_ARRAY, size, type, stride, pointer)
 
 
-@api
+@api(accepts={"type": KINDS[RC_NORMAL_ARRAY].types})
 def rcNormalPointer(ctx, type, stride, pointer) -> None:
     set_pointer(ctx, RC_NORMAL_ARRAY, 3, type, stride, pointer)
 
 
-@api
+@api(accepts={"type": KINDS[RC_TEXTURE_COORD_ARRAY].types})
 def rcTexCoordPointer(ctx, size, type, stride, pointer) -> None:
     set_pointer(ctx, RC_TEXTURE_COORD_ARRAY, size, type, stride, pointer)
 
 
-@api
+@api(accepts={"type": KINDS[RC_COLOR_ARRAY].types})
 def rcColorPointer(ctx, size, type, stride, pointer) -> None:
     set_pointer(ctx, RC_COLOR_ARRAY, size, type, stride, pointer)
 
 
-@api
+@api(accepts={"type": KINDS[RC_MATRIX_INDEX_ARRAY_OES].types})
 def rcMatrixIndexPointerOES(ctx, size, type, stride, pointer) -> None:
     set_pointer(ctx, RC_MATRIX_INDEX_ARRAY_OES, size, type, stride, pointer)
 
 
-@api
+@api(accepts={"type": KINDS[RC_WEIGHT_ARRAY_OES].types})
 def rcWeightPointerOES(ctx, size, type, stride, pointer) -> None:
     set_pointer(ctx, RC_WEIGHT_ARRAY_OES, size, type, stride, pointer)

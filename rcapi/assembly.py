@@ -8,9 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .accepted import Enums
 from .constants import RC_QUADS, RC_TRIANGLE_FAN, RC_TRIANGLE_STRIP, RC_TRIANGLES
 
-MODES = (RC_TRIANGLES, RC_TRIANGLE_STRIP, RC_TRIANGLE_FAN, RC_QUADS)
+MODES = Enums.of("draw mode", "RC_TRIANGLES RC_TRIANGLE_STRIP RC_TRIANGLE_FAN RC_QUADS",
+                 doc="RC_QUADS is split into (v0, v1, v2), (v0, v2, v3); points and lines are "
+                     "refused")
 
 
 def used_vertices(mode: int, n: int) -> int:

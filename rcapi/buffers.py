@@ -11,17 +11,20 @@ from __future__ import annotations
 import numpy as np
 
 from . import args
-from .constants import (RC_ARRAY_BUFFER, RC_BUFFER_SIZE, RC_BUFFER_USAGE, RC_DYNAMIC_DRAW,
-                        RC_ELEMENT_ARRAY_BUFFER, RC_OUT_OF_MEMORY, RC_STATIC_DRAW)
+from .constants import (RC_ARRAY_BUFFER, RC_BUFFER_SIZE, RC_DYNAMIC_DRAW, RC_ELEMENT_ARRAY_BUFFER,
+                        RC_OUT_OF_MEMORY, RC_STATIC_DRAW)
+from .accepted import Enums
 from .entry import api
 from .names import NAME_LIMIT, count, lowest_free_names, names_arg
-from .errors import RCError, constant_name, invalid_enum, invalid_operation, invalid_value
+from .errors import RCError, invalid_operation, invalid_value
 
-TARGETS = (RC_ARRAY_BUFFER, RC_ELEMENT_ARRAY_BUFFER)
+TARGETS = Enums.of("buffer target", "RC_ARRAY_BUFFER RC_ELEMENT_ARRAY_BUFFER")
 MAX_BUFFER_SIZE = 2 ** 31 - 1
 """The largest store: RCsizeiptr is a signed 32-bit size on the vendor's target; larger is
 RC_OUT_OF_MEMORY before anything is allocated (as is a failed host allocation)."""
-USAGES = (RC_STATIC_DRAW, RC_DYNAMIC_DRAW)
+USAGES = Enums.of("buffer usage", "RC_STATIC_DRAW RC_DYNAMIC_DRAW",
+                  doc="rcBufferSubData needs RC_DYNAMIC_DRAW")
+PARAMETERS = Enums.of("buffer parameter", "RC_BUFFER_SIZE RC_BUFFER_USAGE")
 
 
 def raw_bytes(obj, what: str = "pointer") -> np.ndarray:
@@ -66,10 +69,7 @@ class BufferState:
 
 
 def _target(target) -> int:
-    target = args.enum(target, "target")
-    if target not in TARGETS:
-        raise invalid_enum(f"buffer target {constant_name(target)}")
-    return target
+    return TARGETS.check(args.enum(target, "target"))
 
 
 @api(on_error=lambda n, *a: [])
@@ -101,7 +101,7 @@ def rcIsBuffer(ctx, buffer) -> int:
     return int(args.enum(buffer, "buffer") in ctx.buffers.objects)
 
 
-@api
+@api(accepts={"target": TARGETS})
 def rcBindBuffer(ctx, target, buffer) -> None:
     target = _target(target)
     buffer = args.enum(buffer, "buffer")
@@ -112,13 +112,11 @@ def rcBindBuffer(ctx, target, buffer) -> None:
     ctx.buffers.bound[target] = buffer
 
 
-@api
+@api(accepts={"target": TARGETS, "usage": USAGES})
 def rcBufferData(ctx, target, size, data, usage) -> None:
     target = _target(target)
     size = args.integer(size, "size")
-    usage = args.enum(usage, "usage")
-    if usage not in USAGES:
-        raise invalid_enum(f"buffer usage {constant_name(usage)}")
+    usage = USAGES.check(args.enum(usage, "usage"))
     if size <= 0:
         raise invalid_value(f"buffer size {size}")
     raw = None if data is None else raw_bytes(data, "data")
@@ -136,7 +134,7 @@ def rcBufferData(ctx, target, size, data, usage) -> None:
     obj.store, obj.usage = store, usage
 
 
-@api
+@api(accepts={"target": TARGETS})
 def rcBufferSubData(ctx, target, offset, size, data) -> None:
     target = _target(target)
     offset, size = args.integer(offset, "offset"), args.integer(size, "size")
@@ -154,17 +152,12 @@ def rcBufferSubData(ctx, target, offset, size, data) -> None:
     obj.store[offset:offset + size] = raw[:size].tobytes()
 
 
-@api
+@api(accepts={"target": TARGETS, "pname": PARAMETERS})
 def rcGetBufferParameteriv(ctx, target, pname, params=None):
     target = _target(target)
     pname = args.enum(pname, "pname")
     obj = ctx.buffers.bound_object(target)
     if obj is None:
         raise invalid_operation("no buffer bound to the target")
-    if pname == RC_BUFFER_SIZE:
-        v = obj.size
-    elif pname == RC_BUFFER_USAGE:
-        v = obj.usage
-    else:
-        raise invalid_enum(f"buffer parameter {constant_name(pname)}")
+    v = obj.size if PARAMETERS.check(pname) == RC_BUFFER_SIZE else obj.usage
     return args.out(params, np.array([v], dtype=np.int32))

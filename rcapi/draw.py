@@ -19,14 +19,17 @@ from .constants import (RC_BYTE, RC_COLOR_ARRAY, RC_ELEMENT_ARRAY_BUFFER, RC_INT
                         RC_MATRIX_INDEX_ARRAY_OES, RC_NORMAL_ARRAY, RC_SHORT,
                         RC_TEXTURE_COORD_ARRAY, RC_UNSIGNED_BYTE, RC_UNSIGNED_INT,
                         RC_UNSIGNED_SHORT, RC_VERTEX_ARRAY, RC_WEIGHT_ARRAY_OES)
+from .accepted import Enums
 from .entry import api
-from .errors import constant_name, invalid_enum, invalid_operation, invalid_value
+from .errors import invalid_operation, invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 from .matrices import PALETTE_SIZE, normal_matrix
 
 INDEX_DTYPES = {RC_UNSIGNED_BYTE: np.dtype("u1"), RC_BYTE: np.dtype("u1"),
                 RC_UNSIGNED_SHORT: np.dtype("<u2"), RC_SHORT: np.dtype("<u2"),
                 RC_UNSIGNED_INT: np.dtype("<u4"), RC_INT: np.dtype("<u4")}
+INDEX_TYPES = Enums.of_values("index type", INDEX_DTYPES,
+                              doc="the signed names are read unsigned, as the vendor does")
 SHADED_ARRAYS = (RC_VERTEX_ARRAY, RC_NORMAL_ARRAY, RC_TEXTURE_COORD_ARRAY, RC_COLOR_ARRAY)
 SKIN_ARRAYS = (RC_MATRIX_INDEX_ARRAY_OES, RC_WEIGHT_ARRAY_OES)
 
@@ -175,14 +178,10 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
 
 
 def _mode(mode) -> int:
-    mode = args.enum(mode, "mode")
-    if mode not in assembly.MODES:
-        raise invalid_enum(f"draw mode {constant_name(mode)}: RC_TRIANGLES, RC_TRIANGLE_STRIP, "
-                           "RC_TRIANGLE_FAN or RC_QUADS")
-    return mode
+    return assembly.MODES.check(args.enum(mode, "mode"))
 
 
-@api
+@api(accepts={"mode": assembly.MODES})
 def rcDrawArrays(ctx, mode, first, count) -> None:
     mode = _mode(mode)
     first, count = args.integer(first, "first"), args.integer(count, "count")
@@ -201,7 +200,7 @@ def rcDrawArrays(ctx, mode, first, count) -> None:
         ctx.frame.add(tris)
 
 
-@api
+@api(accepts={"mode": assembly.MODES, "type": INDEX_TYPES})
 def rcDrawElements(ctx, mode, count, type, indices) -> None:
     mode = _mode(mode)
     count = args.integer(count, "count")
@@ -222,10 +221,7 @@ def rcDrawElements(ctx, mode, count, type, indices) -> None:
             raise invalid_operation("indices is NULL")
         if isinstance(indices, (int, np.integer)):
             raise TypeError("indices: an int is an offset and needs a bound RC_ELEMENT_ARRAY_BUFFER")
-    type_ = args.enum(type, "type")
-    if type_ not in INDEX_DTYPES:
-        raise invalid_enum(f"index type {constant_name(type_)}: RC_UNSIGNED_BYTE, RC_UNSIGNED_SHORT "
-                           "or RC_UNSIGNED_INT (or their signed names, read unsigned)")
+    type_ = INDEX_TYPES.check(args.enum(type, "type"))
     dt = INDEX_DTYPES[type_]
     if not ebo:
         typed.check_pointer(indices, type_, "indices")

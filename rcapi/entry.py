@@ -24,6 +24,8 @@ from rchal.provenance import api_call
 from .errors import RCError
 
 REGISTRY: dict[str, Callable[..., Any]] = {}
+ACCEPTS: dict[str, dict[str, Any]] = {}
+"""Per entry point, the ``rcapi.accepted.Enums`` each enum parameter is checked against."""
 _local = threading.local()
 
 
@@ -31,8 +33,11 @@ class ContextClosed(RuntimeError):
     """An rc* function was called on a context after its ``close()``."""
 
 
-def api(fn: Callable[..., Any] | None = None, *, on_error: Any = None):
-    """Register ``fn(ctx, ...)`` as an entry point; ``on_error`` is returned when it fails."""
+def api(fn: Callable[..., Any] | None = None, *, on_error: Any = None,
+        accepts: dict[str, Any] | None = None):
+    """Register ``fn(ctx, ...)`` as an entry point; ``on_error`` is returned when it fails;
+    ``accepts`` names the declared kind (``rcapi.accepted.Enums``) each enum parameter is
+    checked against, for the reference."""
     def deco(f):
         @functools.wraps(f)
         def bound(ctx, *args, **kwargs):
@@ -51,6 +56,8 @@ def api(fn: Callable[..., Any] | None = None, *, on_error: Any = None):
         if f.__name__ in REGISTRY:
             raise RuntimeError(f"entry point {f.__name__} registered twice")
         REGISTRY[f.__name__] = bound
+        if accepts:
+            ACCEPTS[f.__name__] = dict(accepts)
         return bound
     return deco(fn) if fn is not None else deco
 

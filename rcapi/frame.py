@@ -31,9 +31,10 @@ from rcddk.textures import release_texture, texture_word, upload_texture
 
 from . import args
 from .constants import (RC_CLAMP_TO_EDGE, RC_INVALID_OPERATION, RC_INVALID_VALUE,
-                        RC_MIRRORED_REPEAT, RC_OUT_OF_MEMORY, RC_RGB, RC_RGBA, RC_UNSIGNED_BYTE)
+                        RC_MIRRORED_REPEAT, RC_OUT_OF_MEMORY, RC_RGB)
+from .accepted import Enums
 from .entry import api
-from .errors import RCError, constant_name, invalid_enum, invalid_value
+from .errors import RCError, invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT, MaterialState, bind
 
 
@@ -238,7 +239,12 @@ def rcSceneAllInit(ctx) -> None:
     bind(ctx, 0)
 
 
-@api(on_error=lambda *a, **k: k.get("pixels", a[6] if len(a) > 6 else None))
+PIXEL_FORMATS = Enums.of("format", "RC_RGB RC_RGBA", doc="RC_RGBA reads alpha 255")
+PIXEL_TYPES = Enums.of("type", "RC_UNSIGNED_BYTE")
+
+
+@api(on_error=lambda *a, **k: k.get("pixels", a[6] if len(a) > 6 else None),
+     accepts={"format": PIXEL_FORMATS, "type": PIXEL_TYPES})
 def rcReadPixels(ctx, x, y, width, height, format, type, pixels=None):
     """The extension: the last frame's pixels, rows top to bottom; (x, y) is the lower-left
     corner in GL window coordinates (y = 0 is the bottom row). Pixels outside the frame
@@ -247,10 +253,8 @@ def rcReadPixels(ctx, x, y, width, height, format, type, pixels=None):
     x, y = args.integer(x, "x"), args.integer(y, "y")
     width, height = args.integer(width, "width"), args.integer(height, "height")
     fmt, type_ = args.enum(format, "format"), args.enum(type, "type")
-    if fmt not in (RC_RGB, RC_RGBA):
-        raise invalid_enum(f"format {constant_name(fmt)}: RC_RGB or RC_RGBA")
-    if type_ != RC_UNSIGNED_BYTE:
-        raise invalid_enum(f"type {constant_name(type_)}: RC_UNSIGNED_BYTE")
+    PIXEL_FORMATS.check(fmt)
+    PIXEL_TYPES.check(type_)
     img = ctx.framebuffer
     sw, sh = max(ctx.width, 0 if img is None else img.shape[1]), \
         max(ctx.height, 0 if img is None else img.shape[0])

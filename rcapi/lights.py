@@ -22,8 +22,9 @@ from .constants import (RC_AMBIENT, RC_ATTENUATION_RANGE, RC_CONSTANT_ATTENUATIO
                         RC_QUADRATIC_ATTENUATION, RC_SPECULAR, RC_SPOT_CUTOFF, RC_SPOT_DIRECTION,
                         RC_SPOT_EXPONENT, RC_SPOT_INNER_CONE, RC_SPOT_OUTER_CONE,
                         RC_START_ATTENUATION)
+from .accepted import Enums
 from .entry import api
-from .errors import constant_name, invalid_enum, invalid_value
+from .errors import invalid_value
 
 MAX_LIGHTS = 8
 SCALARS = (RC_SPOT_EXPONENT, RC_SPOT_INNER_CONE, RC_SPOT_OUTER_CONE, RC_SPOT_CUTOFF,
@@ -31,6 +32,9 @@ SCALARS = (RC_SPOT_EXPONENT, RC_SPOT_INNER_CONE, RC_SPOT_OUTER_CONE, RC_SPOT_CUT
            RC_LINEAR_ATTENUATION, RC_QUADRATIC_ATTENUATION)
 VECTORS = {RC_AMBIENT: 4, RC_DIFFUSE: 4, RC_SPECULAR: 4, RC_POSITION: 4, RC_SPOT_DIRECTION: 3,
            RC_ATTENUATION_RANGE: 2}
+LIGHTS = Enums.of("light", " ".join(f"RC_LIGHT{i}" for i in range(MAX_LIGHTS)))
+SCALAR_PARAMETERS = Enums.of_values("scalar light parameter", SCALARS)
+LIGHT_PARAMETERS = Enums.of_values("light parameter", (*VECTORS, *SCALARS))
 VECTOR_MIN = {RC_AMBIENT: 3, RC_DIFFUSE: 3, RC_SPECULAR: 3, RC_POSITION: 4, RC_SPOT_DIRECTION: 3,
               RC_ATTENUATION_RANGE: 2}
 
@@ -87,10 +91,7 @@ class LightTable:
 
 
 def light_index(light) -> int:
-    i = args.enum(light, "light") - RC_LIGHT0
-    if not 0 <= i < MAX_LIGHTS:
-        raise invalid_enum(f"light {constant_name(light)}: RC_LIGHT0..RC_LIGHT7")
-    return i
+    return LIGHTS.check(args.enum(light, "light")) - RC_LIGHT0
 
 
 def _check_scalar(pname: int, v: float) -> None:
@@ -125,17 +126,16 @@ def _lightf(ctx, light, pname, v: float) -> None:
     if pname in SCALARS:
         _check_scalar(pname, v)  # checked before the light index, as the vendor does
     i = light_index(light)
-    if pname not in SCALARS:
-        raise invalid_enum(f"scalar light parameter {constant_name(pname)}")
+    SCALAR_PARAMETERS.check(pname)
     _set_scalar(ctx.lights.lights[i], pname, v)
 
 
-@api
+@api(accepts={"light": LIGHTS, "pname": SCALAR_PARAMETERS})
 def rcLightf(ctx, light, pname, param) -> None:
     _lightf(ctx, light, pname, args.number(param, "param"))
 
 
-@api
+@api(accepts={"light": LIGHTS, "pname": SCALAR_PARAMETERS})
 def rcLightx(ctx, light, pname, param) -> None:
     _lightf(ctx, light, pname, args.fixed(param, "param"))
 
@@ -149,8 +149,7 @@ def _lightv(ctx, light, pname, params, kind: str) -> None:
         _set_scalar(ctx.lights.lights[i], pname, v)
         return
     i = light_index(light)
-    if pname not in VECTORS:
-        raise invalid_enum(f"light parameter {constant_name(pname)}")
+    LIGHT_PARAMETERS.check(pname)
     v = args.values(params, VECTOR_MIN[pname], kind)
     s = ctx.lights.lights[i]
     mv = ctx.matrices.modelview
@@ -180,12 +179,12 @@ def _count(params) -> int:
         return 0
 
 
-@api
+@api(accepts={"light": LIGHTS, "pname": LIGHT_PARAMETERS})
 def rcLightfv(ctx, light, pname, params) -> None:
     _lightv(ctx, light, pname, params, "f")
 
 
-@api
+@api(accepts={"light": LIGHTS, "pname": LIGHT_PARAMETERS})
 def rcLightxv(ctx, light, pname, params) -> None:
     _lightv(ctx, light, pname, params, "x")
 
@@ -201,16 +200,16 @@ def light_values(ctx, light, pname) -> np.ndarray:
              RC_ATTENUATION_RANGE: (s.start, s.end), RC_START_ATTENUATION: (s.start,),
              RC_END_ATTENUATION: (s.end,), RC_CONSTANT_ATTENUATION: (s.weights[0],),
              RC_LINEAR_ATTENUATION: (s.weights[1],), RC_QUADRATIC_ATTENUATION: (s.weights[2],)}
-    if pname not in table:
-        raise invalid_enum(f"light parameter {constant_name(pname)}")
-    return np.array(table[pname], dtype=np.float64)
+    return np.array(table[LIGHT_PARAMETERS.check(pname)], dtype=np.float64)
 
 
-@api(on_error=lambda light, pname, params=None: params)
+@api(on_error=lambda light, pname, params=None: params,
+     accepts={"light": LIGHTS, "pname": LIGHT_PARAMETERS})
 def rcGetLightfv(ctx, light, pname, params=None):
     return args.out(params, light_values(ctx, light, pname).astype(np.float32))
 
 
-@api(on_error=lambda light, pname, params=None: params)
+@api(on_error=lambda light, pname, params=None: params,
+     accepts={"light": LIGHTS, "pname": LIGHT_PARAMETERS})
 def rcGetLightxv(ctx, light, pname, params=None):
     return args.out(params, args.to_fixed(light_values(ctx, light, pname)))

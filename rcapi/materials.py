@@ -14,12 +14,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import args
-from .constants import (RC_AMBIENT, RC_AMBIENT_AND_DIFFUSE, RC_BACK, RC_DIFFUSE, RC_EMISSION,
-                        RC_FRONT, RC_FRONT_AND_BACK, RC_OUT_OF_MEMORY, RC_REFLECTION,
-                        RC_REFRACTION_INDEX, RC_REPEAT, RC_SHININESS, RC_SPECULAR,
-                        RC_SPECULAR_LEVEL, RC_TRANSMITTANCE)
+from .constants import (RC_AMBIENT, RC_AMBIENT_AND_DIFFUSE, RC_DIFFUSE, RC_EMISSION,
+                        RC_OUT_OF_MEMORY, RC_REFLECTION, RC_REFRACTION_INDEX, RC_REPEAT,
+                        RC_SHININESS, RC_SPECULAR, RC_SPECULAR_LEVEL, RC_TRANSMITTANCE)
+from .accepted import Enums
 from .entry import api
-from .errors import RCError, constant_name, invalid_enum, invalid_value
+from .errors import RCError, constant_name, invalid_value
 from .names import count, lowest_free_names, names_arg
 
 MATERIAL_COUNT = 512
@@ -29,6 +29,14 @@ COLOR_PNAMES = {RC_AMBIENT: ("ambient",), RC_DIFFUSE: ("diffuse",), RC_SPECULAR:
 SCALAR_PNAMES = {RC_SHININESS: "shininess", RC_SPECULAR_LEVEL: "specular_level",
                  RC_REFLECTION: "reflection", RC_TRANSMITTANCE: "transmittance",
                  RC_REFRACTION_INDEX: "refraction_index"}
+
+FACES = Enums.of("face", "RC_FRONT_AND_BACK", doc="rcMaterial* set both sides: one material")
+QUERY_FACES = Enums.of("face", "RC_FRONT RC_BACK RC_FRONT_AND_BACK")
+SCALAR_PARAMETERS = Enums.of_values("scalar material parameter", SCALAR_PNAMES)
+MATERIAL_PARAMETERS = Enums.of_values("material parameter", (*COLOR_PNAMES, RC_EMISSION, *SCALAR_PNAMES),
+                                      doc="RC_EMISSION is accepted and ignored")
+QUERY_PARAMETERS = Enums.of_values("material parameter", (RC_AMBIENT, RC_DIFFUSE, RC_SPECULAR,
+                                                          RC_EMISSION, *SCALAR_PNAMES))
 
 
 @dataclass
@@ -114,11 +122,8 @@ def rcIsMaterial(ctx, material) -> int:
     return int(args.enum(material, "material") in ctx.materials.objects)
 
 
-def _face(face, accepted=(RC_FRONT_AND_BACK,)) -> None:
-    face = args.enum(face, "face")
-    if face not in accepted:
-        raise invalid_enum(f"face {constant_name(face)}: rcMaterial takes RC_FRONT_AND_BACK only"
-                           if len(accepted) == 1 else f"face {constant_name(face)}")
+def _face(face, accepted: Enums = FACES) -> None:
+    accepted.check(args.enum(face, "face"))
 
 
 def _set_scalar(m: MaterialState, pname: int, value: float) -> None:
@@ -129,25 +134,23 @@ def _set_scalar(m: MaterialState, pname: int, value: float) -> None:
 
 def _materialf(ctx, face, pname, value: float) -> None:
     _face(face)
-    pname = args.enum(pname, "pname")
-    if pname not in SCALAR_PNAMES:
-        raise invalid_enum(f"scalar material parameter {constant_name(pname)}")
+    pname = SCALAR_PARAMETERS.check(args.enum(pname, "pname"))
     _set_scalar(ctx.materials.cur, pname, value)
 
 
-@api
+@api(accepts={"face": FACES, "pname": SCALAR_PARAMETERS})
 def rcMaterialf(ctx, face, pname, param) -> None:
     _materialf(ctx, face, pname, args.number(param, "param"))
 
 
-@api
+@api(accepts={"face": FACES, "pname": SCALAR_PARAMETERS})
 def rcMaterialx(ctx, face, pname, param) -> None:
     _materialf(ctx, face, pname, args.fixed(param, "param"))
 
 
 def _materialv(ctx, face, pname, params, kind: str) -> None:
     _face(face)
-    pname = args.enum(pname, "pname")
+    pname = MATERIAL_PARAMETERS.check(args.enum(pname, "pname"))
     m = ctx.materials.cur
     if pname in COLOR_PNAMES:
         rgb = tuple(float(v) for v in args.values(params, 3, kind))
@@ -155,43 +158,41 @@ def _materialv(ctx, face, pname, params, kind: str) -> None:
             setattr(m, attr, rgb)
     elif pname == RC_EMISSION:
         args.values(params, 3, kind)  # accepted and ignored
-    elif pname in SCALAR_PNAMES:
-        _set_scalar(m, pname, float(args.values(params, 1, kind)[0]))
     else:
-        raise invalid_enum(f"material parameter {constant_name(pname)}")
+        _set_scalar(m, pname, float(args.values(params, 1, kind)[0]))
 
 
-@api
+@api(accepts={"face": FACES, "pname": MATERIAL_PARAMETERS})
 def rcMaterialfv(ctx, face, pname, params) -> None:
     _materialv(ctx, face, pname, params, "f")
 
 
-@api
+@api(accepts={"face": FACES, "pname": MATERIAL_PARAMETERS})
 def rcMaterialxv(ctx, face, pname, params) -> None:
     _materialv(ctx, face, pname, params, "x")
 
 
 def material_values(ctx, face, pname) -> tuple[np.ndarray, bool]:
     """(values, is_colour) of rcGetMaterial*."""
-    _face(face, (RC_FRONT, RC_BACK, RC_FRONT_AND_BACK))
-    pname = args.enum(pname, "pname")
+    _face(face, QUERY_FACES)
+    pname = QUERY_PARAMETERS.check(args.enum(pname, "pname"))
     m = ctx.materials.cur
     if pname in (RC_AMBIENT, RC_DIFFUSE, RC_SPECULAR):
         return np.array([*getattr(m, COLOR_PNAMES[pname][0]), 1.0]), True
     if pname == RC_EMISSION:
         return np.array([0.0, 0.0, 0.0, 1.0]), True
-    if pname in SCALAR_PNAMES:
-        return np.array([getattr(m, SCALAR_PNAMES[pname])]), False
-    raise invalid_enum(f"material parameter {constant_name(pname)}")
+    return np.array([getattr(m, SCALAR_PNAMES[pname])]), False
 
 
-@api(on_error=lambda face, pname, params=None: params)
+@api(on_error=lambda face, pname, params=None: params,
+     accepts={"face": QUERY_FACES, "pname": QUERY_PARAMETERS})
 def rcGetMaterialfv(ctx, face, pname, params=None):
     v, _ = material_values(ctx, face, pname)
     return args.out(params, v.astype(np.float32))
 
 
-@api(on_error=lambda face, pname, params=None: params)
+@api(on_error=lambda face, pname, params=None: params,
+     accepts={"face": QUERY_FACES, "pname": QUERY_PARAMETERS})
 def rcGetMaterialxv(ctx, face, pname, params=None):
     v, _ = material_values(ctx, face, pname)
     return args.out(params, args.to_fixed(v))

@@ -15,12 +15,16 @@ import numpy as np
 from . import args
 from .constants import (RC_MATRIX_PALETTE_OES, RC_MODELVIEW, RC_PROJECTION, RC_STACK_OVERFLOW,
                         RC_STACK_UNDERFLOW, RC_TEXTURE)
+from .accepted import Enums
 from .entry import api
-from .errors import RCError, constant_name, invalid_enum, invalid_operation
+from .errors import RCError, invalid_operation
 
 MAX_STACK_DEPTH = 32
 PALETTE_SIZE = 128
-MODES = (RC_MODELVIEW, RC_PROJECTION, RC_TEXTURE)
+STACK_MODES = (RC_MODELVIEW, RC_PROJECTION, RC_TEXTURE)
+MODES = Enums.of("matrix mode", "RC_MODELVIEW RC_PROJECTION RC_TEXTURE RC_MATRIX_PALETTE_OES",
+                 doc="RC_MATRIX_PALETTE_OES needs rcEnable(RC_MATRIX_PALETTE_OES), else "
+                     "RC_INVALID_OPERATION")
 
 
 class MatrixStack:
@@ -37,7 +41,7 @@ class MatrixStack:
 
 class MatrixState:
     def __init__(self) -> None:
-        self.stacks = {m: MatrixStack() for m in MODES}
+        self.stacks = {m: MatrixStack() for m in STACK_MODES}
         self.mode = RC_MODELVIEW
         self.palette = [np.eye(4) for _ in range(PALETTE_SIZE)]
         self.palette_enabled = False
@@ -135,14 +139,14 @@ def normal_matrix(m: np.ndarray) -> np.ndarray:
 
 # entry points
 
-@api
+@api(accepts={"mode": MODES})
 def rcMatrixMode(ctx, mode) -> None:
     mode = args.enum(mode, "mode")
     if mode == RC_MATRIX_PALETTE_OES:
         if not ctx.matrices.palette_enabled:
             raise invalid_operation("RC_MATRIX_PALETTE_OES needs rcEnable(RC_MATRIX_PALETTE_OES)")
-    elif mode not in MODES:
-        raise invalid_enum(f"matrix mode {constant_name(mode)}")
+    else:
+        MODES.check(mode)
     ctx.matrices.mode = mode
 
 

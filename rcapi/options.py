@@ -13,34 +13,52 @@ from rcddk.scene import (FLAG_TEXTURE_ALPHA_SHADOW, FLAG_TEXTURE_ONLY, FLAG_TRAN
                          MIN_DIST_DEFAULT, MIN_DIST_RANGE)
 
 from . import args
-from .arrays import KINDS
-from .constants import *  # noqa: F401,F403 (the cap tables below name many of them)
+from .arrays import CLIENT_STATES, KINDS
 from .constants import (RC_DONT_CARE, RC_FASTEST, RC_FASTEST_AND_NICEST, RC_LIGHT0, RC_LIGHTING,
-                        RC_MATRIX_PALETTE_OES, RC_MIPMAP_HINT, RC_NICEST,
-                        RC_POINT_SIZE_ARRAY_OES, RC_RAYBOUNCE_THRESHOLD_HINT, RC_RENDERING_HINT,
-                        RC_TEXTURE_2D, RC_TEXTURE_2D_NORMAL, RC_THRESHOLD_LEVEL0,
-                        RC_THRESHOLD_LEVEL9, RC_USE_COLOR_SHADOW, RC_USE_SHADOW,
-                        RC_USE_TEXTURE_ALPHA_SHADOW, RC_USE_TEXTURE_ONLY,
+                        RC_MATRIX_PALETTE_OES, RC_MIPMAP_HINT, RC_NICEST, RC_POINT_SIZE_ARRAY_OES,
+                        RC_RAYBOUNCE_THRESHOLD_HINT, RC_RENDERING_HINT, RC_TEXTURE_2D,
+                        RC_TEXTURE_2D_NORMAL, RC_THRESHOLD_LEVEL0, RC_USE_COLOR_SHADOW,
+                        RC_USE_SHADOW, RC_USE_TEXTURE_ALPHA_SHADOW, RC_USE_TEXTURE_ONLY,
                         RC_USE_TRANSMITTANCE_SHADOW)
+from .accepted import Enums
 from .entry import api
-from .errors import constant_name, invalid_enum, invalid_value
+from .errors import invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 
 MAX_DEPTH_BOUNCE = 14
 PRIMITIVE_FLAGS = {RC_USE_TRANSMITTANCE_SHADOW: FLAG_TRANSMITTANCE_SHADOW,
                    RC_USE_TEXTURE_ONLY: FLAG_TEXTURE_ONLY,
                    RC_USE_TEXTURE_ALPHA_SHADOW: FLAG_TEXTURE_ALPHA_SHADOW}
-INERT_CAPS = (RC_ALPHA_TEST, RC_BLEND, RC_COLOR_LOGIC_OP, RC_CLIP_PLANE0, RC_CLIP_PLANE1,  # noqa: F405
-              RC_CLIP_PLANE2, RC_CLIP_PLANE3, RC_CLIP_PLANE4, RC_CLIP_PLANE5,  # noqa: F405
-              RC_COLOR_MATERIAL, RC_CULL_FACE, RC_DEPTH_TEST, RC_DITHER, RC_FOG,  # noqa: F405
-              RC_LINE_SMOOTH, RC_MULTISAMPLE, RC_NORMALIZE, RC_POINT_SMOOTH,  # noqa: F405
-              RC_POINT_SPRITE_OES, RC_POLYGON_OFFSET_FILL, RC_RESCALE_NORMAL,  # noqa: F405
-              RC_SAMPLE_ALPHA_TO_COVERAGE, RC_SAMPLE_ALPHA_TO_ONE, RC_SAMPLE_COVERAGE,  # noqa: F405
-              RC_SCISSOR_TEST, RC_STENCIL_TEST)  # noqa: F405
-INERT_HINTS = (RC_FOG_HINT, RC_GENERATE_MIPMAP_HINT, RC_LINE_SMOOTH_HINT,  # noqa: F405
-               RC_PERSPECTIVE_CORRECTION_HINT, RC_POINT_SMOOTH_HINT)  # noqa: F405
+INERT_CAPS = Enums.of("capability", """RC_ALPHA_TEST RC_BLEND RC_COLOR_LOGIC_OP RC_CLIP_PLANE0
+    RC_CLIP_PLANE1 RC_CLIP_PLANE2 RC_CLIP_PLANE3 RC_CLIP_PLANE4 RC_CLIP_PLANE5 RC_COLOR_MATERIAL
+    RC_CULL_FACE RC_DEPTH_TEST RC_DITHER RC_FOG RC_LINE_SMOOTH RC_MULTISAMPLE RC_NORMALIZE
+    RC_POINT_SMOOTH RC_POINT_SPRITE_OES RC_POLYGON_OFFSET_FILL RC_RESCALE_NORMAL
+    RC_SAMPLE_ALPHA_TO_COVERAGE RC_SAMPLE_ALPHA_TO_ONE RC_SAMPLE_COVERAGE RC_SCISSOR_TEST
+    RC_STENCIL_TEST""")
+"""GL capabilities rcEnable accepts and that have no effect (rcIsEnabled says false)."""
+INERT_HINTS = Enums.of("hint target", """RC_FOG_HINT RC_GENERATE_MIPMAP_HINT RC_LINE_SMOOTH_HINT
+    RC_PERSPECTIVE_CORRECTION_HINT RC_POINT_SMOOTH_HINT""")
 RENDERING_MODES = {RC_DONT_CARE: (0, 0, 0), RC_FASTEST: (0, 1, 16), RC_NICEST: (1, 0, 0),
                    RC_FASTEST_AND_NICEST: (1, 1, 16)}  # super-sampling, adaptive, size
+CAPABILITIES = Enums.of("capability", """RC_LIGHTING RC_LIGHT0 RC_LIGHT1 RC_LIGHT2 RC_LIGHT3
+    RC_LIGHT4 RC_LIGHT5 RC_LIGHT6 RC_LIGHT7 RC_TEXTURE_2D RC_TEXTURE_2D_NORMAL RC_USE_SHADOW
+    RC_USE_COLOR_SHADOW RC_USE_TRANSMITTANCE_SHADOW RC_USE_TEXTURE_ONLY RC_USE_TEXTURE_ALPHA_SHADOW
+    RC_MATRIX_PALETTE_OES""") | INERT_CAPS
+"""rcEnable / rcDisable; the GL capabilities after RC_MATRIX_PALETTE_OES are accepted and
+have no effect (INERT_CAPS)."""
+HINT_TARGETS = Enums.of("hint target", "RC_MIPMAP_HINT RC_RAYBOUNCE_THRESHOLD_HINT RC_RENDERING_HINT") | INERT_HINTS
+MIPMAP_MODES = Enums.of("RC_MIPMAP_HINT mode", "RC_DONT_CARE RC_FASTEST RC_NICEST",
+                        doc="RC_DONT_CARE / RC_FASTEST: mipmaps (LOD) on; RC_NICEST: off")
+THRESHOLD_MODES = Enums.of("RC_RAYBOUNCE_THRESHOLD_HINT mode", "RC_DONT_CARE " + " ".join(
+    f"RC_THRESHOLD_LEVEL{i}" for i in range(10)),
+    doc="RC_DONT_CARE: no threshold; RC_THRESHOLD_LEVELi: a secondary ray is cast only when "
+        "its weight is at least (i + 1)%")
+RENDERING_HINT_MODES = Enums.of_values(
+    "RC_RENDERING_HINT mode", RENDERING_MODES,
+    doc="RC_NICEST: super sampling; RC_FASTEST: adaptive rendering (size 16; not modelled by "
+        "the simulator); RC_FASTEST_AND_NICEST: both; RC_DONT_CARE: neither")
+HINT_MODES = {RC_MIPMAP_HINT: MIPMAP_MODES, RC_RAYBOUNCE_THRESHOLD_HINT: THRESHOLD_MODES,
+              RC_RENDERING_HINT: RENDERING_HINT_MODES}
 
 
 class OptionState:
@@ -77,18 +95,16 @@ def _set_cap(ctx, cap, on: bool) -> None:
     elif cap == RC_MATRIX_PALETTE_OES:
         ctx.matrices.palette_enabled = on
         ctx.matrices.palette_index = 0
-    elif cap in INERT_CAPS:
-        pass
     else:
-        raise invalid_enum(f"capability {constant_name(cap)}")
+        CAPABILITIES.check(cap)  # the inert ones
 
 
-@api
+@api(accepts={"cap": CAPABILITIES})
 def rcEnable(ctx, cap) -> None:
     _set_cap(ctx, cap, True)
 
 
-@api
+@api(accepts={"cap": CAPABILITIES})
 def rcDisable(ctx, cap) -> None:
     _set_cap(ctx, cap, False)
 
@@ -119,41 +135,28 @@ def cap_state(ctx, cap: int) -> bool | None:
     return None
 
 
-@api(on_error=0)
+ENABLED_QUERIES = CAPABILITIES | CLIENT_STATES
+"""rcIsEnabled: the capabilities and the client arrays."""
+
+
+@api(on_error=0, accepts={"cap": ENABLED_QUERIES})
 def rcIsEnabled(ctx, cap) -> int:
-    cap = args.enum(cap, "cap")
-    state = cap_state(ctx, cap)
-    if state is None:
-        raise invalid_enum(f"capability {constant_name(cap)}")
-    return int(state)
+    return int(cap_state(ctx, ENABLED_QUERIES.check(args.enum(cap, "cap"))))
 
 
-@api
+@api(accepts={"target": HINT_TARGETS, "mode": MIPMAP_MODES | THRESHOLD_MODES | RENDERING_HINT_MODES})
 def rcHint(ctx, target, mode) -> None:
-    target, mode = args.enum(target, "target"), args.enum(mode, "mode")
+    """The mode a target accepts: HINT_MODES; the inert GL targets take any mode."""
+    target, mode = HINT_TARGETS.check(args.enum(target, "target")), args.enum(mode, "mode")
+    if target in HINT_MODES:
+        HINT_MODES[target].check(mode)
     o = ctx.options
     if target == RC_MIPMAP_HINT:
-        if mode in (RC_DONT_CARE, RC_FASTEST):
-            o.lod = True
-        elif mode == RC_NICEST:
-            o.lod = False
-        else:
-            raise invalid_enum(f"RC_MIPMAP_HINT mode {constant_name(mode)}")
+        o.lod = mode != RC_NICEST
     elif target == RC_RAYBOUNCE_THRESHOLD_HINT:
-        if mode == RC_DONT_CARE:
-            o.threshold_weight = 0.0
-        elif RC_THRESHOLD_LEVEL0 <= mode <= RC_THRESHOLD_LEVEL9:
-            o.threshold_weight = (mode - RC_THRESHOLD_LEVEL0 + 1) * 0.01
-        else:
-            raise invalid_enum(f"RC_RAYBOUNCE_THRESHOLD_HINT mode {constant_name(mode)}")
+        o.threshold_weight = 0.0 if mode == RC_DONT_CARE else (mode - RC_THRESHOLD_LEVEL0 + 1) * 0.01
     elif target == RC_RENDERING_HINT:
-        if mode not in RENDERING_MODES:
-            raise invalid_enum(f"RC_RENDERING_HINT mode {constant_name(mode)}")
         o.rendering = RENDERING_MODES[mode]
-    elif target in INERT_HINTS:
-        pass
-    else:
-        raise invalid_enum(f"hint target {constant_name(target)}")
 
 
 @api
@@ -197,7 +200,7 @@ def rcClear(ctx, mask) -> None:
     args.integer(mask, "mask")
 
 
-@api(on_error=0)
+@api(on_error=0, accepts={"cap": ENABLED_QUERIES})
 def rcIsEnable(ctx, cap) -> int:
     """The specification's name of rcIsEnabled."""
     return rcIsEnabled.__wrapped__(ctx, cap)

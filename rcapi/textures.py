@@ -15,18 +15,29 @@ import numpy as np
 
 from rcddk.textures import mip_chain
 from . import args, typed
-from .constants import (RC_BYTE, RC_CLAMP_TO_EDGE, RC_GENERATE_MIPMAP, RC_LINEAR,
-                        RC_MIRRORED_REPEAT, RC_NEAREST_MIPMAP_LINEAR, RC_REPEAT, RC_RGB, RC_RGBA,
-                        RC_SHORT, RC_TEXTURE_2D, RC_TEXTURE_2D_NORMAL, RC_TEXTURE_MAG_FILTER,
+from .constants import (RC_GENERATE_MIPMAP, RC_INVALID_VALUE, RC_LINEAR, RC_NEAREST_MIPMAP_LINEAR,
+                        RC_RGB, RC_SHORT, RC_TEXTURE_2D, RC_TEXTURE_2D_NORMAL,
                         RC_TEXTURE_MIN_FILTER, RC_TEXTURE_WRAP_S, RC_TEXTURE_WRAP_T,
-                        RC_UNSIGNED_BYTE, RC_UNSIGNED_SHORT)
+                        RC_UNSIGNED_SHORT)
+from .accepted import Enums
 from .entry import api
 from .names import NAME_LIMIT, count, lowest_free_names, names_arg
 from .errors import constant_name, invalid_enum, invalid_operation, invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 
 TARGET_SLOTS = {RC_TEXTURE_2D: DIFFUSE_SLOT, RC_TEXTURE_2D_NORMAL: NORMAL_SLOT}
-WRAPS = (RC_REPEAT, RC_CLAMP_TO_EDGE, RC_MIRRORED_REPEAT)
+WRAPS = Enums.of("wrap mode", "RC_REPEAT RC_CLAMP_TO_EDGE RC_MIRRORED_REPEAT")
+TARGETS = Enums.of("texture target", "RC_TEXTURE_2D RC_TEXTURE_2D_NORMAL",
+                   doc="RC_TEXTURE_2D: the diffuse slot; RC_TEXTURE_2D_NORMAL: the normal map")
+FORMATS = Enums.of("texture format", "RC_RGB RC_RGBA")
+INTERNAL_FORMATS = Enums.of("internalformat", "RC_RGB RC_RGBA", error=RC_INVALID_VALUE,
+                            doc="must equal format (else RC_INVALID_OPERATION)")
+TEXEL_TYPES = Enums.of("texel type", "RC_UNSIGNED_BYTE RC_BYTE RC_UNSIGNED_SHORT RC_SHORT",
+                       doc="RC_UNSIGNED_SHORT / RC_SHORT are RGB565 and need format RC_RGB")
+PARAMETERS = Enums.of("texture parameter", """RC_TEXTURE_WRAP_S RC_TEXTURE_WRAP_T RC_GENERATE_MIPMAP
+    RC_TEXTURE_MIN_FILTER RC_TEXTURE_MAG_FILTER""",
+                      doc="the filters are stored and returned, not used: the device filters "
+                          "with its mip chain")
 MIN_SIZE, MAX_SIZE = 16, 1024
 
 
@@ -82,13 +93,10 @@ def decode_pixels(raw: np.ndarray, width: int, height: int, fmt: int, type_: int
 
 
 def _target(target) -> int:
-    target = args.enum(target, "target")
-    if target not in TARGET_SLOTS:
-        raise invalid_enum(f"texture target {constant_name(target)}")
-    return target
+    return TARGETS.check(args.enum(target, "target"))
 
 
-@api
+@api(accepts={"target": TARGETS})
 def rcBindTexture(ctx, target, texture) -> None:
     slot = TARGET_SLOTS[_target(target)]
     name = args.enum(texture, "texture")
@@ -131,7 +139,8 @@ def _is_pow2(v: int) -> bool:
     return v > 0 and v & (v - 1) == 0
 
 
-@api
+@api(accepts={"target": TARGETS, "internalformat": INTERNAL_FORMATS, "format": FORMATS,
+             "type": TEXEL_TYPES})
 def rcTexImage2D(ctx, target, level, internalformat, width, height, border, format, type,
                  pixels) -> None:
     _target(target)
@@ -139,10 +148,8 @@ def rcTexImage2D(ctx, target, level, internalformat, width, height, border, form
     level, ifmt = args.integer(level, "level"), args.integer(internalformat, "internalformat")
     width, height = args.integer(width, "width"), args.integer(height, "height")
     border, type_ = args.integer(border, "border"), args.enum(type, "type")
-    if fmt not in (RC_RGB, RC_RGBA):
-        raise invalid_enum(f"texture format {constant_name(fmt)}: RC_RGB or RC_RGBA")
-    if ifmt not in (RC_RGB, RC_RGBA):
-        raise invalid_value(f"internalformat {constant_name(ifmt)}: RC_RGB or RC_RGBA")
+    FORMATS.check(fmt)
+    INTERNAL_FORMATS.check(ifmt)
     if ifmt != fmt:
         raise invalid_operation("internalformat differs from format")
     if border != 0 or level != 0 or width <= 0 or height <= 0:
@@ -151,8 +158,7 @@ def rcTexImage2D(ctx, target, level, internalformat, width, height, border, form
     if not (_is_pow2(width) and _is_pow2(height) and MIN_SIZE <= width <= MAX_SIZE
             and MIN_SIZE <= height <= MAX_SIZE):
         raise invalid_value(f"texture size {width}x{height}: powers of two, {MIN_SIZE}..{MAX_SIZE}")
-    if type_ not in (RC_BYTE, RC_UNSIGNED_BYTE) and not (
-            fmt == RC_RGB and type_ in (RC_SHORT, RC_UNSIGNED_SHORT)):
+    if TEXEL_TYPES.check(type_) in (RC_SHORT, RC_UNSIGNED_SHORT) and fmt != RC_RGB:
         raise invalid_enum(f"texel type {constant_name(type_)}: RC_UNSIGNED_BYTE / RC_BYTE, or RC_SHORT / "
                            "RC_UNSIGNED_SHORT (RGB565) with RC_RGB")
     ts = ctx.textures
@@ -182,10 +188,9 @@ def rcTextureAlpha(ctx, value) -> None:
 
 def _tex_parameter(ctx, target, pname, value: int) -> None:
     slot = ctx.materials.cur.slots[TARGET_SLOTS[_target(target)]]
-    pname = args.enum(pname, "pname")
+    pname = PARAMETERS.check(args.enum(pname, "pname"))
     if pname in (RC_TEXTURE_WRAP_S, RC_TEXTURE_WRAP_T):
-        if value not in WRAPS:
-            raise invalid_enum(f"wrap mode {constant_name(value)}")
+        WRAPS.check(value)
         if pname == RC_TEXTURE_WRAP_S:
             slot.wrap_s = value
         else:
@@ -194,49 +199,47 @@ def _tex_parameter(ctx, target, pname, value: int) -> None:
         ctx.textures.generate_mipmap = value != 0
     elif pname == RC_TEXTURE_MIN_FILTER:
         ctx.textures.min_filter = value
-    elif pname == RC_TEXTURE_MAG_FILTER:
-        ctx.textures.mag_filter = value
     else:
-        raise invalid_enum(f"texture parameter {constant_name(pname)}")
+        ctx.textures.mag_filter = value
 
 
 def _float_param(v) -> int:
     return int(args.number(v, "param"))
 
 
-@api
+@api(accepts={"target": TARGETS, "pname": PARAMETERS})
 def rcTexParameterf(ctx, target, pname, param) -> None:
     _tex_parameter(ctx, target, pname, _float_param(param))
 
 
-@api
+@api(accepts={"target": TARGETS, "pname": PARAMETERS})
 def rcTexParameteri(ctx, target, pname, param) -> None:
     _tex_parameter(ctx, target, pname, args.integer(param, "param"))
 
 
-@api
+@api(accepts={"target": TARGETS, "pname": PARAMETERS})
 def rcTexParameterx(ctx, target, pname, param) -> None:
     _tex_parameter(ctx, target, pname, args.int32(args.integer(param, "param")))
 
 
-@api
+@api(accepts={"target": TARGETS, "pname": PARAMETERS})
 def rcTexParameterfv(ctx, target, pname, params) -> None:
     _tex_parameter(ctx, target, pname, int(args.values(params, 1, "f")[0]))
 
 
-@api
+@api(accepts={"target": TARGETS, "pname": PARAMETERS})
 def rcTexParameteriv(ctx, target, pname, params) -> None:
     _tex_parameter(ctx, target, pname, int(args.values(params, 1, "i")[0]))
 
 
-@api
+@api(accepts={"target": TARGETS, "pname": PARAMETERS})
 def rcTexParameterxv(ctx, target, pname, params) -> None:
     _tex_parameter(ctx, target, pname, int(args.values(params, 1, "i")[0]))
 
 
 def tex_parameter_value(ctx, target, pname) -> int:
     slot = ctx.materials.cur.slots[TARGET_SLOTS[_target(target)]]
-    pname = args.enum(pname, "pname")
+    pname = PARAMETERS.check(args.enum(pname, "pname"))
     if pname == RC_TEXTURE_WRAP_S:
         return slot.wrap_s
     if pname == RC_TEXTURE_WRAP_T:
@@ -245,21 +248,22 @@ def tex_parameter_value(ctx, target, pname) -> int:
         return int(ctx.textures.generate_mipmap)
     if pname == RC_TEXTURE_MIN_FILTER:
         return ctx.textures.min_filter
-    if pname == RC_TEXTURE_MAG_FILTER:
-        return ctx.textures.mag_filter
-    raise invalid_enum(f"texture parameter {constant_name(pname)}")
+    return ctx.textures.mag_filter
 
 
-@api(on_error=lambda target, pname, params=None: params)
+@api(on_error=lambda target, pname, params=None: params,
+     accepts={"target": TARGETS, "pname": PARAMETERS})
 def rcGetTexParameterfv(ctx, target, pname, params=None):
     return args.out(params, np.array([tex_parameter_value(ctx, target, pname)], dtype=np.float32))
 
 
-@api(on_error=lambda target, pname, params=None: params)
+@api(on_error=lambda target, pname, params=None: params,
+     accepts={"target": TARGETS, "pname": PARAMETERS})
 def rcGetTexParameteriv(ctx, target, pname, params=None):
     return args.out(params, np.array([tex_parameter_value(ctx, target, pname)], dtype=np.int32))
 
 
-@api(on_error=lambda target, pname, params=None: params)
+@api(on_error=lambda target, pname, params=None: params,
+     accepts={"target": TARGETS, "pname": PARAMETERS})
 def rcGetTexParameterxv(ctx, target, pname, params=None):
     return args.out(params, np.array([tex_parameter_value(ctx, target, pname)], dtype=np.int32))

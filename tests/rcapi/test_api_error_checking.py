@@ -18,11 +18,11 @@ def test_error_checking_raises_at_the_failing_call_with_call_name_and_reason():
             rcEnable(RC_FLOAT)
         e = info.value
         assert (e.call, e.code, e.name) == ("rcEnable", RC_INVALID_ENUM, "RC_INVALID_ENUM")
-        assert e.why == "capability RC_FLOAT"
-        assert str(e) == "rcEnable: RC_INVALID_ENUM: capability RC_FLOAT"
+        assert e.why.startswith("capability RC_FLOAT: not one of the")
+        assert str(e) == f"rcEnable: RC_INVALID_ENUM: {e.why}"
         # raised, not recorded: the C slot stays clear, the reason stays readable
         assert rcGetError() == RC_NO_ERROR
-        assert rcGetErrorReason() == "capability RC_FLOAT"
+        assert rcGetErrorReason() == e.why
         with pytest.raises(RCError) as info:
             rcPopMatrix()
         assert info.value.name == "RC_STACK_UNDERFLOW" and info.value.call == "rcPopMatrix"
@@ -67,11 +67,13 @@ def test_the_reason_stays_readable_after_rcGetError(ctx):
     assert rcGetErrorReason() == ""
     rcMatrixMode(0x1234)
     rcViewport(0, 0, -1, 5)          # dropped: the first error sticks, and its reason
-    assert rcGetErrorReason() == "matrix mode 0x1234"
+    reason = ("matrix mode 0x1234: expected RC_MODELVIEW, RC_PROJECTION, RC_TEXTURE or "
+              "RC_MATRIX_PALETTE_OES")
+    assert rcGetErrorReason() == reason
     assert rcGetError() == RC_INVALID_ENUM
-    assert rcGetErrorReason() == "matrix mode 0x1234"
+    assert rcGetErrorReason() == reason
     assert rcGetError() == RC_NO_ERROR
-    assert rcGetErrorReason() == "matrix mode 0x1234"
+    assert rcGetErrorReason() == reason
     rcViewport(0, 0, -1, 5)
     assert rcGetError() == RC_INVALID_VALUE
     assert "-1" in rcGetErrorReason() and "matrix" not in rcGetErrorReason()
