@@ -61,8 +61,17 @@ class Enums:
         return len(self.names)
 
     def __or__(self, other: "Enums") -> "Enums":
+        """The same kind, accepting the names of both."""
         return Enums(self.kind, self.names + tuple(n for n in other.names if n not in self.names),
                      self.error, self.doc)
+
+    @classmethod
+    def union(cls, kind: str, *parts: "Enums", doc: str = "") -> "Enums":
+        """A new kind accepting the names of every part (the first part's error)."""
+        names: list[str] = []
+        for p in parts:
+            names += [n for n in p.names if n not in names]
+        return cls(kind, tuple(names), parts[0].error, doc)
 
     def check(self, value: int) -> int:
         """``value`` when accepted, else the declared error naming the value."""

@@ -135,8 +135,8 @@ def cap_state(ctx, cap: int) -> bool | None:
     return None
 
 
-ENABLED_QUERIES = CAPABILITIES | CLIENT_STATES
-"""rcIsEnabled: the capabilities and the client arrays."""
+ENABLED_QUERIES = Enums.union("rcIsEnabled capability", CAPABILITIES, CLIENT_STATES,
+                              doc="the capabilities and the client arrays")
 
 
 @api(on_error=0, accepts={"cap": ENABLED_QUERIES})
@@ -144,9 +144,10 @@ def rcIsEnabled(ctx, cap) -> int:
     return int(cap_state(ctx, ENABLED_QUERIES.check(args.enum(cap, "cap"))))
 
 
-@api(accepts={"target": HINT_TARGETS, "mode": MIPMAP_MODES | THRESHOLD_MODES | RENDERING_HINT_MODES})
+@api(accepts={"target": HINT_TARGETS, "mode": HINT_MODES})
 def rcHint(ctx, target, mode) -> None:
-    """The mode a target accepts: HINT_MODES; the inert GL targets take any mode."""
+    """Modes are checked per target (HINT_MODES); the GL targets without an effect take any
+    mode."""
     target, mode = HINT_TARGETS.check(args.enum(target, "target")), args.enum(mode, "mode")
     if target in HINT_MODES:
         HINT_MODES[target].check(mode)

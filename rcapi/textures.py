@@ -151,7 +151,7 @@ def rcTexImage2D(ctx, target, level, internalformat, width, height, border, form
     FORMATS.check(fmt)
     INTERNAL_FORMATS.check(ifmt)
     if ifmt != fmt:
-        raise invalid_operation("internalformat differs from format")
+        raise invalid_operation("format and internalformat differ")
     if border != 0 or level != 0 or width <= 0 or height <= 0:
         raise invalid_value(f"level {level}, border {border}, size {width}x{height}: level 0 "
                             "(mipmaps are generated), border 0, positive size")
