@@ -1,4 +1,5 @@
-"""The accepted values of the API's enum parameters: one declaration per parameter kind.
+"""The accepted values of the API's parameters: one declaration per parameter kind (enums)
+and per rule on a value (``Rule``, e.g. a spot cone's degrees).
 
 An entry point checks an enum argument with its kind's ``Enums.check`` (the error and the
 message come from the declaration), and registers which kind each parameter takes with
@@ -9,9 +10,10 @@ checks accept.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 from . import constants
-from .constants import RC_INVALID_ENUM
+from .constants import RC_INVALID_ENUM, RC_INVALID_VALUE
 from .errors import ERROR_NAMES, RCError, constant_name
 
 
@@ -91,3 +93,21 @@ class Enums:
     @property
     def error_name(self) -> str:
         return ERROR_NAMES[self.error]
+
+
+@dataclass(frozen=True)
+class Rule:
+    """What a numeric value must be (``text``, as the reference and the message say it),
+    the test of it, and the error any other value is."""
+
+    text: str
+    test: Callable[[float], bool]
+    error: int = RC_INVALID_VALUE
+
+    def check(self, value: float, what: str) -> float:
+        if not self.test(value):
+            raise RCError(self.error, f"{what} {value}: must be {self.text}")
+        return value
+
+
+NON_NEGATIVE = Rule(">= 0", lambda v: v >= 0)

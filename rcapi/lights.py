@@ -22,9 +22,9 @@ from .constants import (RC_AMBIENT, RC_ATTENUATION_RANGE, RC_CONSTANT_ATTENUATIO
                         RC_QUADRATIC_ATTENUATION, RC_SPECULAR, RC_SPOT_CUTOFF, RC_SPOT_DIRECTION,
                         RC_SPOT_EXPONENT, RC_SPOT_INNER_CONE, RC_SPOT_OUTER_CONE,
                         RC_START_ATTENUATION)
-from .accepted import Enums
+from .accepted import NON_NEGATIVE, Enums, Rule
 from .entry import api
-from .errors import invalid_value
+from .errors import constant_name, invalid_value
 
 MAX_LIGHTS = 8
 SCALARS = (RC_SPOT_EXPONENT, RC_SPOT_INNER_CONE, RC_SPOT_OUTER_CONE, RC_SPOT_CUTOFF,
@@ -35,6 +35,12 @@ VECTORS = {RC_AMBIENT: 4, RC_DIFFUSE: 4, RC_SPECULAR: 4, RC_POSITION: 4, RC_SPOT
 LIGHTS = Enums.of("light", " ".join(f"RC_LIGHT{i}" for i in range(MAX_LIGHTS)))
 SCALAR_PARAMETERS = Enums.of_values("scalar light parameter", SCALARS)
 LIGHT_PARAMETERS = Enums.of_values("light parameter", (*VECTORS, *SCALARS))
+CONE = Rule("in [0, 90] degrees, or 180 (no cone)", lambda v: 0 <= v <= 90 or v == 180)
+SCALAR_RULES = {RC_SPOT_EXPONENT: NON_NEGATIVE, RC_SPOT_INNER_CONE: CONE, RC_SPOT_OUTER_CONE: CONE,
+                RC_SPOT_CUTOFF: CONE, RC_START_ATTENUATION: NON_NEGATIVE,
+                RC_END_ATTENUATION: NON_NEGATIVE, RC_CONSTANT_ATTENUATION: NON_NEGATIVE,
+                RC_LINEAR_ATTENUATION: NON_NEGATIVE, RC_QUADRATIC_ATTENUATION: NON_NEGATIVE}
+"""The value each scalar light parameter takes (RC_ATTENUATION_RANGE: both >= 0)."""
 VECTOR_MIN = {RC_AMBIENT: 3, RC_DIFFUSE: 3, RC_SPECULAR: 3, RC_POSITION: 4, RC_SPOT_DIRECTION: 3,
               RC_ATTENUATION_RANGE: 2}
 
@@ -95,13 +101,7 @@ def light_index(light) -> int:
 
 
 def _check_scalar(pname: int, v: float) -> None:
-    if pname == RC_SPOT_EXPONENT and not v >= 0:
-        raise invalid_value(f"RC_SPOT_EXPONENT {v}: must be >= 0")
-    if pname in (RC_SPOT_INNER_CONE, RC_SPOT_OUTER_CONE, RC_SPOT_CUTOFF) and not (0 <= v <= 90 or v == 180):
-        raise invalid_value(f"spot cone {v} degrees: [0, 90] or 180")
-    if pname in (RC_START_ATTENUATION, RC_END_ATTENUATION, RC_CONSTANT_ATTENUATION,
-                 RC_LINEAR_ATTENUATION, RC_QUADRATIC_ATTENUATION) and not v >= 0:
-        raise invalid_value(f"attenuation parameter {v}: must be >= 0")
+    SCALAR_RULES[pname].check(v, constant_name(pname))
 
 
 def _set_scalar(s: LightState, pname: int, v: float) -> None:
@@ -167,8 +167,8 @@ def _lightv(ctx, light, pname, params, kind: str) -> None:
         else:
             s.direction = tuple(world.tolist())
     else:  # RC_ATTENUATION_RANGE
-        if not (v[0] >= 0 and v[1] >= 0):
-            raise invalid_value(f"attenuation range {tuple(v.tolist())}: must be >= 0")
+        for c in v[:2].tolist():
+            NON_NEGATIVE.check(c, "RC_ATTENUATION_RANGE value")
         s.start, s.end = float(v[0]), float(v[1])
 
 

@@ -17,9 +17,9 @@ from . import args
 from .constants import (RC_AMBIENT, RC_AMBIENT_AND_DIFFUSE, RC_DIFFUSE, RC_EMISSION,
                         RC_OUT_OF_MEMORY, RC_REFLECTION, RC_REFRACTION_INDEX, RC_REPEAT,
                         RC_SHININESS, RC_SPECULAR, RC_SPECULAR_LEVEL, RC_TRANSMITTANCE)
-from .accepted import Enums
+from .accepted import NON_NEGATIVE, Enums
 from .entry import api
-from .errors import RCError, constant_name, invalid_value
+from .errors import RCError, constant_name
 from .names import count, lowest_free_names, names_arg
 
 MATERIAL_COUNT = 512
@@ -30,6 +30,8 @@ SCALAR_PNAMES = {RC_SHININESS: "shininess", RC_SPECULAR_LEVEL: "specular_level",
                  RC_REFLECTION: "reflection", RC_TRANSMITTANCE: "transmittance",
                  RC_REFRACTION_INDEX: "refraction_index"}
 
+SCALAR_RULES = {RC_SHININESS: NON_NEGATIVE, RC_SPECULAR_LEVEL: NON_NEGATIVE}
+"""The scalar material parameters with a rule (the others take any finite value)."""
 FACES = Enums.of("face", "RC_FRONT_AND_BACK", doc="rcMaterial* set both sides: one material")
 QUERY_FACES = Enums.of("face", "RC_FRONT RC_BACK RC_FRONT_AND_BACK")
 SCALAR_PARAMETERS = Enums.of_values("scalar material parameter", SCALAR_PNAMES)
@@ -127,8 +129,8 @@ def _face(face, accepted: Enums = FACES) -> None:
 
 
 def _set_scalar(m: MaterialState, pname: int, value: float) -> None:
-    if pname in (RC_SHININESS, RC_SPECULAR_LEVEL) and value < 0:
-        raise invalid_value(f"material parameter {constant_name(pname)} = {value}: must be >= 0")
+    if pname in SCALAR_RULES:
+        SCALAR_RULES[pname].check(value, f"material parameter {constant_name(pname)} =")
     setattr(m, SCALAR_PNAMES[pname], float(value))
 
 

@@ -174,6 +174,11 @@ def markdown() -> str:
         out.append(f"| {_names([which])} | {sizes} | {', '.join(f'`{n}`' for n in kind.types.names)} |")
     out += ["", "A size the array does not take is `RC_INVALID_VALUE`, a type `RC_INVALID_ENUM`,",
             "a negative stride `RC_INVALID_VALUE`."]
+    out += ["", "## Parameter values", "",
+            "Scalar parameters with a rule; any other value is `RC_INVALID_VALUE`. The others take",
+            "any finite value.", "", "| function | pname | value |", "|---|---|---|"]
+    for fns, rules in (("rcLight*", lights.SCALAR_RULES), ("rcMaterial*", materials.SCALAR_RULES)):
+        out += [f"| `{fns}` | {_names([p])} | {r.text} |" for p, r in rules.items()]
     out += ["", "## Limits", "", "| what | rule | n |", "|---|---|---|"]
     out += [f"| {what} | {rule} | {n:g} |" if isinstance(n, float) else f"| {what} | {rule} | {n} |"
             for what, rule, n in LIMITS]
