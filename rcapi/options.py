@@ -51,8 +51,8 @@ MIPMAP_MODES = Enums.of("RC_MIPMAP_HINT mode", "RC_DONT_CARE RC_FASTEST RC_NICES
                         doc="RC_DONT_CARE / RC_FASTEST: mipmaps (LOD) on; RC_NICEST: off")
 THRESHOLD_MODES = Enums.of("RC_RAYBOUNCE_THRESHOLD_HINT mode", "RC_DONT_CARE " + " ".join(
     f"RC_THRESHOLD_LEVEL{i}" for i in range(10)),
-    doc="RC_DONT_CARE: no threshold; RC_THRESHOLD_LEVELi: a secondary ray is cast only when "
-        "its weight is at least (i + 1)%")
+    doc="RC_DONT_CARE: no threshold; RC_THRESHOLD_LEVELi: a secondary ray whose largest "
+        "colour weight is below (i + 1)% is not cast")
 RENDERING_HINT_MODES = Enums.of_values(
     "RC_RENDERING_HINT mode", RENDERING_MODES,
     doc="RC_NICEST: super sampling; RC_FASTEST: adaptive rendering (size 16; not modelled by "
