@@ -9,7 +9,7 @@ checks accept.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 from . import constants
@@ -30,6 +30,7 @@ class Enums:
     names: tuple[str, ...]
     error: int = RC_INVALID_ENUM
     doc: str = ""
+    values: frozenset[int] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "values", frozenset(getattr(constants, n) for n in self.names))

@@ -141,7 +141,9 @@ ENABLED_QUERIES = Enums.union("rcIsEnabled capability", CAPABILITIES, CLIENT_STA
 
 @api(on_error=0, accepts={"cap": ENABLED_QUERIES})
 def rcIsEnabled(ctx, cap) -> int:
-    return int(cap_state(ctx, ENABLED_QUERIES.check(args.enum(cap, "cap"))))
+    state = cap_state(ctx, ENABLED_QUERIES.check(args.enum(cap, "cap")))
+    assert state is not None, f"{cap}: declared in ENABLED_QUERIES, unknown to cap_state"
+    return int(state)
 
 
 @api(accepts={"target": HINT_TARGETS, "mode": HINT_MODES})

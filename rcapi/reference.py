@@ -52,12 +52,12 @@ LIMITS: tuple[tuple[str, str, object], ...] = (
 
 
 def _signature(name: str) -> str:
-    params = list(inspect.signature(REGISTRY[name].__wrapped__).parameters.values())[1:]
+    params = list(inspect.signature(inspect.unwrap(REGISTRY[name])).parameters.values())[1:]
     return f"{name}({', '.join(str(p) for p in params)})"
 
 
 def _summary(name: str) -> str:
-    doc = inspect.getdoc(REGISTRY[name].__wrapped__) or ""
+    doc = inspect.getdoc(inspect.unwrap(REGISTRY[name])) or ""
     return " ".join(doc.split("\n\n")[0].split())
 
 
@@ -177,8 +177,8 @@ def markdown() -> str:
     out += ["", "## Parameter values", "",
             "Scalar parameters with a rule; any other value is `RC_INVALID_VALUE`. The others take",
             "any finite value.", "", "| function | pname | value |", "|---|---|---|"]
-    for fns, rules in (("rcLight*", lights.SCALAR_RULES), ("rcMaterial*", materials.SCALAR_RULES)):
-        out += [f"| `{fns}` | {_names([p])} | {r.text} |" for p, r in rules.items()]
+    for family, rules in (("rcLight*", lights.SCALAR_RULES), ("rcMaterial*", materials.SCALAR_RULES)):
+        out += [f"| `{family}` | {_names([pname])} | {rule.text} |" for pname, rule in rules.items()]
     out += ["", "## Limits", "", "| what | rule | n |", "|---|---|---|"]
     out += [f"| {what} | {rule} | {n:g} |" if isinstance(n, float) else f"| {what} | {rule} | {n} |"
             for what, rule, n in LIMITS]
