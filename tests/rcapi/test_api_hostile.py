@@ -251,7 +251,7 @@ def test_a_huge_draw_count_is_rejected_at_once(ctx):
     rcEnableClientState(RC_VERTEX_ARRAY)
     rcVertexPointer(3, RC_FLOAT, 0, TRI)
     for mode in (RC_TRIANGLES, RC_TRIANGLE_STRIP, RC_TRIANGLE_FAN, RC_QUADS):
-        assert _peak(lambda: rcDrawArrays(mode, 0, 10 ** 9)) < 1 << 20
+        assert _peak(lambda mode=mode: rcDrawArrays(mode, 0, 10 ** 9)) < 1 << 20
         assert rcGetError() == RC_INVALID_VALUE
     assert _peak(lambda: rcDrawArrays(RC_TRIANGLES, 10 ** 12, 3)) < 1 << 20
     assert rcGetError() == RC_INVALID_VALUE
@@ -266,7 +266,7 @@ def test_a_huge_draw_count_is_rejected_at_once(ctx):
 
 def test_read_pixels_sizes_are_checked_against_the_surface(ctx):
     for w, h in ((2 ** 31, 1), (1, 2 ** 31), (100000, 100000), (65, 48), (64, 49), (-1, 1)):
-        assert _peak(lambda: rcReadPixels(0, 0, w, h, RC_RGB, RC_UNSIGNED_BYTE)) < 1 << 20
+        assert _peak(lambda w=w, h=h: rcReadPixels(0, 0, w, h, RC_RGB, RC_UNSIGNED_BYTE)) < 1 << 20
         assert rcGetError() == RC_INVALID_VALUE, (w, h)
     assert rcReadPixels(0, 0, 64, 48, RC_RGBA, RC_UNSIGNED_BYTE).shape == (48, 64, 4)
     rcViewport(0, 0, 100, 80)                                   # a frame larger than the surface
@@ -278,7 +278,7 @@ def test_buffer_data_beyond_the_bound_is_out_of_memory(ctx):
     rcBindBuffer(RC_ARRAY_BUFFER, 1)
     before = snapshot(ctx)
     for size in (10 ** 12, 2 ** 31):
-        assert _peak(lambda: rcBufferData(RC_ARRAY_BUFFER, size, None, RC_STATIC_DRAW)) < 1 << 20
+        assert _peak(lambda size=size: rcBufferData(RC_ARRAY_BUFFER, size, None, RC_STATIC_DRAW)) < 1 << 20
         assert rcGetError() == RC_OUT_OF_MEMORY
     assert snapshot(ctx) == before
     rcBufferData(RC_ARRAY_BUFFER, 36, TRI, RC_STATIC_DRAW)
@@ -289,7 +289,7 @@ def test_buffer_data_beyond_the_bound_is_out_of_memory(ctx):
 def test_more_names_than_exist_are_out_of_memory_at_once(ctx):
     before = snapshot(ctx)
     for gen in (rcGenBuffers, rcGenTextures, rcGenMaterials):
-        assert _peak(lambda: gen(2 ** 32)) < 1 << 20
+        assert _peak(lambda gen=gen: gen(2 ** 32)) < 1 << 20
         assert rcGetError() == RC_OUT_OF_MEMORY
     assert snapshot(ctx) == before
 

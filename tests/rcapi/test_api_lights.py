@@ -37,9 +37,9 @@ def test_enabled_lights_in_enable_order(ctx):
     rcEnable(RC_LIGHT1)
     assert rcIsEnabled(RC_LIGHT5) and rcGetBooleanv(RC_LIGHT1)[0] and not rcIsEnabled(RC_LIGHT0)
     ls = lights(ctx)
-    assert [l.diffuse[0] for l in ls] == [0, 1]
+    assert [light.diffuse[0] for light in ls] == [0, 1]
     rcDisable(RC_LIGHT5)
-    assert [l.diffuse[0] for l in lights(ctx)] == [1]
+    assert [light.diffuse[0] for light in lights(ctx)] == [1]
     no_error(ctx)
 
 
@@ -67,9 +67,9 @@ def test_type_rule(ctx):
     rcLightf(RC_LIGHT0, RC_SPOT_CUTOFF, 30)
     rcLightf(RC_LIGHT0, RC_SPOT_INNER_CONE, 20)
     rcLightf(RC_LIGHT0, RC_SPOT_EXPONENT, 2)
-    l = lights(ctx)[0]
-    assert l.type == SPOT and (l.outer_cone, l.inner_cone, l.falloff) == (30, 20, 2)
-    assert l.position == (0, 5, 0) and l.direction == (0, -1, 0)
+    light = lights(ctx)[0]
+    assert light.type == SPOT and (light.outer_cone, light.inner_cone, light.falloff) == (30, 20, 2)
+    assert light.position == (0, 5, 0) and light.direction == (0, -1, 0)
     rcLightfv(RC_LIGHT0, RC_POSITION, [0, 10, 0, 2])   # homogeneous: divided by w
     assert lights(ctx)[0].position == (0, 5, 0)
     no_error(ctx)
@@ -82,8 +82,8 @@ def test_attenuation(ctx):
     assert lights(ctx)[0].attenuation is None
     rcLightx(RC_LIGHT2, RC_LINEAR_ATTENUATION, 65536 // 2)
     rcLightfv(RC_LIGHT2, RC_ATTENUATION_RANGE, [1, 20])
-    l = lights(ctx)[0]
-    assert l.attenuation == (1, 0.5, 0) and (l.atten_start, l.atten_end) == (1, 20)
+    light = lights(ctx)[0]
+    assert light.attenuation == (1, 0.5, 0) and (light.atten_start, light.atten_end) == (1, 20)
     rcLightf(RC_LIGHT2, RC_START_ATTENUATION, 2)
     rcLightf(RC_LIGHT2, RC_END_ATTENUATION, 3)
     np.testing.assert_allclose(rcGetLightfv(RC_LIGHT2, RC_ATTENUATION_RANGE), [2, 3])

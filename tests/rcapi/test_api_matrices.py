@@ -93,7 +93,7 @@ def test_push_pop_depths_and_errors(ctx):
     rcPopMatrix()
     assert rcGetError() == RC_STACK_UNDERFLOW
     rcTranslatef(1, 0, 0)
-    for i in range(31):
+    for _ in range(31):
         rcPushMatrix()
     assert rcGetIntegerv(RC_MODELVIEW_STACK_DEPTH)[0] == 32
     before = snapshot(ctx)
@@ -103,7 +103,7 @@ def test_push_pop_depths_and_errors(ctx):
     rcTranslatef(5, 0, 0)
     rcPopMatrix()
     np.testing.assert_allclose(mv()[0, 3], 1)  # the current matrix is returned, also after a push
-    for i in range(30):
+    for _ in range(30):
         rcPopMatrix()
     assert rcGetIntegerv(RC_MODELVIEW_STACK_DEPTH)[0] == 1
     no_error(ctx)

@@ -47,7 +47,10 @@ def test_the_rendering_hint_programs_the_option_bits_and_nicest_blends_the_edges
     plain, nicest = images[RC_DONT_CARE], images[RC_NICEST]
     np.testing.assert_array_equal(images[RC_FASTEST], plain)
     np.testing.assert_array_equal(images[RC_FASTEST_AND_NICEST], nicest)
-    colours = lambda img: {tuple(c) for c in img.reshape(-1, 3)}
+
+    def colours(img):
+        return {tuple(c) for c in img.reshape(-1, 3)}
+
     assert len(colours(plain)) <= 3                     # triangle, background (and the edge's own)
     assert len(colours(nicest)) >= len(colours(plain)) + 2
     # the blended pixels lie on the triangle's outline: where the plain image changes colour
