@@ -22,6 +22,8 @@ import pytest
 from rcsdk.jitcache import cache_dir, source_key
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
+KDTREE_ENTRIES = "kdtree_"
+"""numba names a cache subfolder after the folder of the jitted sources: the kd-tree package's."""
 pytestmark = pytest.mark.slow
 TIMEOUT_S = 1800
 
@@ -46,7 +48,7 @@ def _partial_copy(shared: pathlib.Path, folder: pathlib.Path) -> None:
     if not shared.is_dir():
         return
     for sub in shared.iterdir():
-        if sub.is_dir() and not sub.name.startswith("rcddk_"):
+        if sub.is_dir() and not sub.name.startswith(KDTREE_ENTRIES):
             shutil.copytree(sub, folder / sub.name,
                             ignore=shutil.ignore_patterns("pipeline.render_tiles-*"))
 
