@@ -18,7 +18,7 @@ from rchal.transport import TransportError
 from rchal.url import open_transport
 from rchal.wire.auth import NONCE_SIZE, device_proof, host_proof
 from rchal.wire.codec import Decoder, Frame, Kind, Nack, Op, encode
-from test_server_dos import ROOT_DIR, connect, device_server
+from .test_server_dos import ROOT_DIR, connect, device_server
 
 TOKEN = "s3cret-token-of-32-characters-xy"
 

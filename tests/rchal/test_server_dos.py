@@ -24,7 +24,7 @@ from rchal.transport import TransportError
 from rchal.wire.codec import Decoder, Frame, Kind, Nack, Op, encode
 from rcdevice_sim.serve.cli import serve_listener
 from rcdevice_sim.serve.streams import listen_tcp
-from test_link_session import FakeDevice
+from .test_link_session import FakeDevice
 
 ROOT_DIR = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 HANDSHAKE_TIMEOUT = 0.5

@@ -1,14 +1,11 @@
 """Streams captured once per test session from the small scene of stream_scene.py."""
 from __future__ import annotations
 
-import sys
-from pathlib import Path
 
 import pytest
 
 pytest.importorskip("zstandard", reason="command streams need the 'streams' extra (zstandard)")
-sys.path.insert(0, str(Path(__file__).parent))
-import stream_scene as scene  # noqa: E402
+from . import stream_scene as scene
 
 FRAMES = 3
 

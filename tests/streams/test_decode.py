@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-import stream_scene as scene
+from . import stream_scene as scene
 from rchal.capture.reader import StreamReader
 from rchal.spec.numformats import f24_encode
 from rchal.spec.records import KD_NODE, TRIANGLE

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import json
 
-import stream_scene as scene
+from . import stream_scene as scene
 from rchal.capture.reader import StreamReader
 from rcstream.cli import main
 from rcstream.diff import diff

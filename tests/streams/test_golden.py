@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from golden_streams import GOLDEN, capture
+from .golden_streams import GOLDEN, capture
 from rchal.capture import format as fmt
 from rchal.capture.reader import StreamReader
 from rchal.spec.records import FRAMEBUFFER_PACKING

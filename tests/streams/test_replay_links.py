@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-import stream_scene as scene
+from . import stream_scene as scene
 from rchal.capture import format as fmt
 from rchal.capture.reader import StreamReader
 from rcstream.replay import replay

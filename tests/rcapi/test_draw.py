@@ -1,0 +1,125 @@
+"""Drawing (API.md 4, 0.4, 11): modes and winding, index types, what each triangle latches,
+the static / dynamic scene and the frame."""
+import numpy as np
+import pytest
+
+from rcapi import *  # noqa: F401,F403
+from rcapi.assembly import triangles
+from rcddk.scene import FLAG_TEXTURE_ONLY, FLAG_TRANSMITTANCE_SHADOW
+from .rcapi_state import no_error, snapshot
+
+V = np.array([[i, i * i % 7, (3 * i) % 5] for i in range(8)], np.float32)
+
+
+def setup(ctx):
+    rcEnableClientState(RC_VERTEX_ARRAY)
+    rcVertexPointer(3, RC_FLOAT, 0, V)
+
+
+def test_assembly_rules():
+    assert triangles(RC_TRIANGLES, 7).tolist() == [[0, 1, 2], [3, 4, 5]]
+    assert triangles(RC_TRIANGLE_STRIP, 6).tolist() == [[0, 1, 2], [2, 1, 3], [2, 3, 4], [4, 3, 5]]
+    assert triangles(RC_TRIANGLE_FAN, 5).tolist() == [[0, 1, 2], [0, 2, 3], [0, 3, 4]]
+    assert triangles(RC_QUADS, 9).tolist() == [[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]]
+    for m in (RC_TRIANGLES, RC_TRIANGLE_STRIP, RC_TRIANGLE_FAN, RC_QUADS):
+        assert triangles(m, 2).shape == (0, 3)
+
+
+@pytest.mark.parametrize("mode", [RC_TRIANGLES, RC_TRIANGLE_STRIP, RC_TRIANGLE_FAN, RC_QUADS])
+def test_draw_arrays_modes(ctx, mode):
+    setup(ctx)
+    rcDrawArrays(mode, 1, 7)
+    t = ctx.pending_triangles()
+    np.testing.assert_allclose(t.vertices, V[1 + triangles(mode, 7)])
+    no_error(ctx)
+
+
+@pytest.mark.parametrize("type_,dtype", [(RC_UNSIGNED_BYTE, "u1"), (RC_BYTE, "u1"),
+                                         (RC_UNSIGNED_SHORT, "<u2"), (RC_SHORT, "<u2"),
+                                         (RC_UNSIGNED_INT, "<u4"), (RC_INT, "<u4")])
+def test_draw_elements_index_types(ctx, type_, dtype):
+    setup(ctx)
+    idx = np.array([7, 0, 3, 5, 2, 6], dtype)
+    rcDrawElements(RC_TRIANGLE_STRIP, 6, type_, idx)
+    np.testing.assert_allclose(ctx.pending_triangles().vertices, V[idx[triangles(RC_TRIANGLE_STRIP, 6)]])
+    no_error(ctx)
+
+
+def test_draw_errors_change_nothing(ctx):
+    setup(ctx)
+    before = snapshot(ctx)
+    for mode in (RC_POINTS, RC_LINES, RC_LINE_STRIP, RC_LINE_LOOP, 0x99):
+        rcDrawArrays(mode, 0, 3)
+        assert rcGetError() == RC_INVALID_ENUM
+    rcDrawArrays(RC_TRIANGLES, 0, -1)
+    assert rcGetError() == RC_INVALID_VALUE
+    rcDrawElements(RC_TRIANGLES, -1, RC_UNSIGNED_BYTE, bytes(3))
+    assert rcGetError() == RC_INVALID_VALUE
+    rcDrawElements(RC_TRIANGLES, 3, RC_UNSIGNED_BYTE, None)
+    assert rcGetError() == RC_INVALID_OPERATION
+    rcDrawElements(RC_TRIANGLES, 3, RC_FLOAT, bytes(12))
+    assert rcGetError() == RC_INVALID_ENUM
+    rcDrawElements(RC_TRIANGLES, 3, RC_UNSIGNED_SHORT, bytes(5))
+    assert rcGetError() == RC_INVALID_VALUE
+    rcDrawElements(RC_TRIANGLES, 3, RC_UNSIGNED_INT, np.array([0, 1, 2 ** 31], np.uint32))
+    assert rcGetError() == RC_INVALID_VALUE
+    assert snapshot(ctx) == before
+
+
+def test_triangles_latch_material_flags_and_modelview(ctx):
+    setup(ctx)
+    rcBindMaterial(3)
+    rcEnable(RC_USE_TEXTURE_ONLY)
+    rcEnable(RC_USE_TRANSMITTANCE_SHADOW)
+    rcTranslatef(0, 0, 10)
+    rcDrawArrays(RC_TRIANGLES, 0, 3)
+    rcBindMaterial(4)
+    rcDisable(RC_USE_TEXTURE_ONLY)
+    rcLoadIdentity()
+    rcDrawArrays(RC_TRIANGLES, 3, 3)
+    t = ctx.pending_triangles()
+    assert t.material.tolist() == [3, 4]
+    assert t.flags.tolist() == [FLAG_TEXTURE_ONLY | FLAG_TRANSMITTANCE_SHADOW, FLAG_TRANSMITTANCE_SHADOW]
+    np.testing.assert_allclose(t.vertices[0], V[:3] + [0, 0, 10])
+    np.testing.assert_allclose(t.vertices[1], V[3:6])
+    assert np.all(t.base_lod == 1.0)
+
+
+def test_singular_modelview_still_transforms(ctx):
+    setup(ctx)
+    rcScalef(1, 1, 0)
+    rcDrawArrays(RC_TRIANGLES, 0, 3)
+    t = ctx.pending_triangles()
+    assert np.all(t.vertices[..., 2] == 0)
+
+
+def test_static_and_dynamic_scene(ctx):
+    setup(ctx)
+    rcStaticSceneBegin()
+    rcDrawArrays(RC_TRIANGLES, 0, 3)
+    rcFinish()
+    assert rcGetError() == RC_INVALID_OPERATION            # inside Begin/End: ignored
+    rcStaticSceneEnd()
+    rcDrawArrays(RC_TRIANGLES, 3, 3)
+    rcFinish()
+    f = ctx.last_frame
+    assert len(f.static) == 1 and len(f.dynamic) == 1
+    rcFinish()                                             # dynamic triangles last one frame
+    assert len(ctx.last_frame.static) == 1 and len(ctx.last_frame.dynamic) == 0
+    rcStaticSceneBegin()                                   # without rcSceneAllInit the old
+    rcDrawArrays(RC_TRIANGLES, 3, 3)                       # static triangles stay (vendor)
+    rcStaticSceneEnd()
+    rcFinish()
+    assert len(ctx.last_frame.static) == 2
+    rcStaticSceneBegin()
+    rcStaticSceneEnd()                                     # empty: cancelled, scene kept
+    rcFinish()
+    assert len(ctx.last_frame.static) == 2
+    rcBindMaterial(5)
+    rcSceneAllInit()
+    assert rcGetIntegerv(RC_MATERIAL_BINDING)[0] == 0
+    assert rcIsMaterial(5)
+    rcFinish()
+    assert len(ctx.last_frame.triangles) == 0
+    rcStaticSceneEnd()                                     # not inside Begin: nothing
+    no_error(ctx)
