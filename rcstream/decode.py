@@ -19,11 +19,12 @@ from rchal.capture import format as fmt
 from rchal.capture.reader import StreamReader, Tx
 from rchal.spec.numformats import f24_decode
 from rchal.spec.records import AXIS_LEAF, FRAMEBUFFER_PACKING, GROUP_BOX, GROUP_BOX_F32, KD_NODE, \
-    PRIM_TYPE_GROUP, TEXEL_SHIFT, TRIANGLE, TRIANGLE_F32, Record
+    PRIM_TYPE_GROUP, TRIANGLE, TRIANGLE_F32, Record
 from rchal.spec.registers import OPTION
 from .regs import FieldValue, block_span, fields_of
 from .select import ALL, Selection
 from .shadow import Region, Shadow, locate
+from .texture import texture_lines
 
 
 @dataclass
@@ -162,10 +163,8 @@ def piece_lines(p: Piece, rgba_mode: int = 0) -> list[str]:
         shifts = FRAMEBUFFER_PACKING[rgba_mode]
         return [f"framebuffer word {first + k} = {int(w):#010x} (r {(w >> shifts[0]) & 255}, "
                 f"g {(w >> shifts[1]) & 255}, b {(w >> shifts[2]) & 255})" for k, w in enumerate(words)]
-    if p.name == "texture":
-        s = TEXEL_SHIFT
-        return [f"texel {first + k} = {int(w):#010x} (r {(w >> s[0]) & 255}, g {(w >> s[1]) & 255}, "
-                f"b {(w >> s[2]) & 255}, a {(w >> s[3]) & 255})" for k, w in enumerate(words)]
+    if p.name == "texture" and p.region.texture is not None:
+        return texture_lines(words, first, *p.region.texture)
     return [f"{p.name} word {first + k} = {int(w):#010x} ({float(np.uint32(w).view(np.float32)):.7g})"
             for k, w in enumerate(words)]
 

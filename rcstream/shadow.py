@@ -34,6 +34,7 @@ class Region:
     size: int
     record: Record | None = None   # None: words (framebuffer, texture, f32 state)
     owner: str = ""     # which register points here: CONFIG.node, MATERIAL[3].texture
+    texture: tuple[int, int, int] | None = None   # a texture's (log_width, log_height, levels)
 
     @property
     def end(self) -> int:
@@ -124,7 +125,8 @@ class Shadow:
                 levels = mip_level_count(lw, lh) if int(_tex_field(w, "mipmap")[0]) else 1
                 base = tex_base + int(_tex_field(w, "address")[0]) * TEXTURE_ADDRESS_UNIT
                 size = 4 * mip_level_offset(levels, lw, lh)
-                out.setdefault(base, Region("texture", base, size, None, f"MATERIAL[{i}].{slot}"))
+                out.setdefault(base, Region("texture", base, size, None, f"MATERIAL[{i}].{slot}",
+                                                  (lw, lh, levels)))
         return list(out.values())
 
 

@@ -89,3 +89,34 @@ def test_selection_and_filter(captured, capsys):
     out = capsys.readouterr().out
     assert out.startswith("frame 2") and "CONFIG.framebuffer_0" in out and "OPTION." not in out
     assert main(["decode", str(captured[0]), "--frames", "x-"]) == 2
+
+
+def test_texture_writes_decode_as_tiles_and_texels_at_their_positions():
+    """The driver's tiled upload of a 32x16 mip chain, decoded back: each texel line names the
+    level and (x, y) whose RGBA the image holds there, and each 8x8 tile is announced once."""
+    import re
+    from rcddk.textures import mip_chain, texture_image
+    from rcstream.decode import Piece, piece_lines
+    from rcstream.shadow import Region
+    rng = np.random.default_rng(7)
+    levels = mip_chain(rng.integers(0, 256, (16, 32, 4), dtype=np.uint8))
+    words, lw, lh = texture_image(levels)
+    assert (lw, lh, len(levels)) == (5, 4, 2)
+    region = Region("texture", 0x10000, words.nbytes, None, "MATERIAL[1].texture", (lw, lh, len(levels)))
+    start = 100  # a write that begins inside tile 1 of level 0 and runs to the end of level 1
+    lines = piece_lines(Piece(region, region.base + 4 * start, words[start:].view(np.uint8)))
+    texel = re.compile(r"texel L(\d) \((\d+), (\d+)\) word (\d+) = 0x[0-9a-f]{8} "
+                       r"\(r (\d+), g (\d+), b (\d+), a (\d+)\)")
+    seen = set()
+    tiles = [line for line in lines if line.startswith("tile ")]
+    for line in lines:
+        m = texel.search(line)
+        if m is None:
+            continue
+        lv, x, y, k, *rgba = map(int, m.groups())
+        assert tuple(levels[lv][y, x]) == tuple(rgba), line
+        seen.add((lv, x, y, k))
+    assert len(seen) == words.size - start
+    assert {k for *_, k in seen} == set(range(start, words.size))
+    assert len(tiles) == 7 + 2  # level 0 (4x2 tiles of 64 words) from tile 1 on, level 1's 2x1
+    assert tiles[0].startswith("tile (1, 0) of level 0 (32x16)") and tiles[-1].startswith("tile (1, 0) of level 1 (16x8)")
