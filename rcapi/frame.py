@@ -28,6 +28,7 @@ import numpy as np
 from rcddk.driver import DeviceError
 from rcddk.scene import Camera, Light, Material, Options, TriangleSet
 from rcddk.textures import release_texture, texture_word, upload_texture
+from rchal.provenance import provenance
 
 from . import args
 from .constants import (RC_CLAMP_TO_EDGE, RC_INVALID_OPERATION, RC_INVALID_VALUE,
@@ -119,7 +120,8 @@ class DeviceSync:
         if self.driver is not None:
             for name, mat in out.items():
                 if self.materials.get(name) != mat:
-                    self.driver.set_material(name, mat)
+                    with provenance(table.objects[name].origin or "defaults"):
+                        self.driver.set_material(name, mat)
                     self.materials[name] = mat
             live = {id(s.texture) for m in table.objects.values() for s in m.slots if s.texture}
             for key in [k for k in self.uploads if k not in live]:

@@ -9,9 +9,12 @@ as in the vendor's register model).
 from __future__ import annotations
 
 import copy
+import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from rchal.provenance import current, label_text
 
 from . import args
 from .constants import (RC_AMBIENT, RC_AMBIENT_AND_DIFFUSE, RC_DIFFUSE, RC_EMISSION,
@@ -41,8 +44,20 @@ QUERY_PARAMETERS = Enums.of_values("material parameter", (RC_AMBIENT, RC_DIFFUSE
                                                           RC_EMISSION, *SCALAR_PNAMES))
 
 
+_changes = itertools.count()
+
+
+class _Stamped:
+    """Remembers the rc* call (the provenance label in force) that last set one of its
+    fields, so that the upload rcFinish makes of deferred state can name that call."""
+
+    def __setattr__(self, name: str, value) -> None:
+        object.__setattr__(self, name, value)
+        object.__setattr__(self, "_stamp", (next(_changes), label_text(current())))
+
+
 @dataclass
-class TextureSlot:
+class TextureSlot(_Stamped):
     """A material's diffuse or normal-map slot: the texture object, its enable and wraps."""
 
     texture: object = None  # rcapi.textures.TextureObject, None = texture 0 (no image)
@@ -52,7 +67,7 @@ class TextureSlot:
 
 
 @dataclass
-class MaterialState:
+class MaterialState(_Stamped):
     ambient: tuple = (0.2, 0.2, 0.2)
     diffuse: tuple = (0.8, 0.8, 0.8)
     specular: tuple = (0.8, 0.8, 0.8)
@@ -62,6 +77,11 @@ class MaterialState:
     transmittance: float = 0.0
     refraction_index: float = 1.0
     slots: list = field(default_factory=lambda: [TextureSlot(), TextureSlot()])
+
+    @property
+    def origin(self) -> str:
+        """The rc* call that last changed the material or one of its texture slots."""
+        return max((self._stamp, *(s._stamp for s in self.slots)))[1]
 
     def copy(self) -> "MaterialState":
         m = copy.copy(self)

@@ -195,3 +195,29 @@ def test_capture_url_option(tmp_path):
     r = StreamReader(path)
     assert r.header["url"].startswith("inproc://")
     assert [t.name for t in r.records()] == ["reg_write"]
+
+
+def test_deferred_material_writes_name_the_call_that_changed_the_material(tmp_path):
+    """MATERIAL blocks are sent by rcFinish; their label names the rc* call that last changed
+    the slot (rcFinish/rcMaterialfv/set_material), and that call is among the api_call
+    records the stream holds before the write; material 0 as the context made it is
+    ``defaults``. (The driver's reset writes before the first call carry no label.)"""
+    from golden_streams import capture as capture_example
+    from rchal.spec.registers import MATERIAL
+    path = tmp_path / "cornell.rcs"
+    capture_example("guide_9_4_cornell_box", path)
+    calls: set[str] = set()
+    named = []
+    for tx in StreamReader(path).records():
+        if tx.kind == fmt.API_CALL:
+            calls.add(tx.data.decode().split("(")[0])
+        elif tx.kind == fmt.REG_WRITE and MATERIAL.base <= tx.addr < MATERIAL.base + MATERIAL.count * MATERIAL.stride:
+            if not calls:
+                assert tx.label == "", tx.label
+                continue
+            parts = tx.label.split("/")
+            assert len(parts) == 3 and (parts[0], parts[2]) == ("rcFinish", "set_material"), tx.label
+            slot = (tx.addr - MATERIAL.base) // MATERIAL.stride
+            assert parts[1] in calls or (parts[1], slot) == ("defaults", 0), f"{tx.label}: not called before"
+            named.append(parts[1])
+    assert {"rcMaterialfv", "rcColor4f"} <= set(named)
