@@ -6,7 +6,8 @@ For each example of the Programming Guide (``--only`` to choose), at ``--size`` 
   (frame 0 carries the static scene and the kernel load), and the overhead is the ratio;
 * decode: every frame of the captured stream decoded to register fields and typed records
   (every record's fields unpacked: ``Piece.records``), in MB/s of the stream's raw
-  (uncompressed) bytes and of its file bytes;
+  (uncompressed) bytes and of its file bytes; ``inflate`` is the rate of only reading the
+  chunks (checksum and zstandard decompression), the floor of any decode;
 * replay: the whole stream replayed on ``inproc://`` with every read compared, seconds per
   frame (frames 1 and 2) against the original run's frame time: the ratio.
 
@@ -41,10 +42,12 @@ def run_frames(name: str, size: tuple[int, int], capture: str | None) -> float:
     return statistics.mean(run.frames[i].total for i in MEASURED)
 
 
-def decode_rate(path: str) -> tuple[float, int, int]:
-    """(seconds to decode everything, raw bytes, file bytes)."""
+def decode_rate(path: str) -> tuple[float, float, int, int]:
+    """(seconds to decode everything, seconds to only read the chunks, raw bytes, file bytes)."""
     reader = StreamReader(path)
+    t0 = time.perf_counter()
     raw = sum(len(c.raw) for c in reader.chunks())
+    inflate = time.perf_counter() - t0
     t0 = time.perf_counter()
     records = 0
     for frame in frames(reader):
@@ -52,7 +55,7 @@ def decode_rate(path: str) -> tuple[float, int, int]:
             if isinstance(item, MemItem):
                 for p in item.pieces:
                     records += len(p.records())
-    return time.perf_counter() - t0, raw, reader.size
+    return time.perf_counter() - t0, inflate, raw, reader.size
 
 
 def replay_time(path: str) -> float:
@@ -82,8 +85,8 @@ def main() -> None:
     print(f"command streams at {size[0]}x{size[1]}, {a.repeats} alternated runs per example; ms per "
           f"frame = mean of frames {MEASURED}, median over runs")
     print(f"{'example':<34} {'frame':>8} {'captured':>9} {'overhead':>9} {'stream MB':>10} "
-          f"{'file MB':>8} {'decode MB/s':>12} {'(file)':>7} {'replay':>8} {'ratio':>6}")
-    tot = {"plain": 0.0, "cap": 0.0, "raw": 0, "file": 0, "dec": 0.0, "rep": 0.0}
+          f"{'file MB':>8} {'decode MB/s':>12} {'(file)':>7} {'inflate':>8} {'replay':>8} {'ratio':>6}")
+    tot = {"plain": 0.0, "cap": 0.0, "raw": 0, "file": 0, "dec": 0.0, "inf": 0.0, "rep": 0.0}
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
             path = os.path.join(tmp, f"{name}.rcs")
@@ -93,16 +96,17 @@ def main() -> None:
                 plain.append(run_frames(name, size, None))
                 cap.append(run_frames(name, size, path))
             p, c = statistics.median(plain), statistics.median(cap)
-            dec, raw, fbytes = decode_rate(path)
+            dec, inf, raw, fbytes = decode_rate(path)
             rep = replay_time(path)
             print(f"{name:<34} {p * 1e3:8.1f} {c * 1e3:9.1f} {100 * (c / p - 1):8.1f}% {raw / 1e6:10.2f} "
-                  f"{fbytes / 1e6:8.3f} {raw / 1e6 / dec:12.0f} {fbytes / 1e6 / dec:7.1f} {rep * 1e3:8.1f} "
-                  f"{rep / p:6.2f}", flush=True)
-            for k, v in zip(tot, (p, c, raw, fbytes, dec, rep)):
+                  f"{fbytes / 1e6:8.3f} {raw / 1e6 / dec:12.0f} {fbytes / 1e6 / dec:7.1f} {raw / 1e6 / inf:8.0f} "
+                  f"{rep * 1e3:8.1f} {rep / p:6.2f}", flush=True)
+            for k, v in zip(tot, (p, c, raw, fbytes, dec, inf, rep)):
                 tot[k] += v
     print(f"{'all':<34} {tot['plain'] * 1e3:8.1f} {tot['cap'] * 1e3:9.1f} "
           f"{100 * (tot['cap'] / tot['plain'] - 1):8.1f}% {tot['raw'] / 1e6:10.2f} {tot['file'] / 1e6:8.3f} "
           f"{tot['raw'] / 1e6 / tot['dec']:12.0f} {tot['file'] / 1e6 / tot['dec']:7.1f} "
+          f"{tot['raw'] / 1e6 / tot['inf']:8.0f} "
           f"{tot['rep'] * 1e3:8.1f} {tot['rep'] / tot['plain']:6.2f}")
 
 

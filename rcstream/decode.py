@@ -218,12 +218,11 @@ def frames(reader: StreamReader, selection: Selection = ALL, shadow: Shadow | No
            count: int | None = None) -> Iterator[Frame]:
     """The selected frames, decoded; the shadow follows every frame, selected or not."""
     shadow = shadow if shadow is not None else Shadow(reader.header["mem_size"])
-    if count is None:
-        count = frame_count(reader) if any(hi is None or lo < 0 for lo, hi in selection.ranges) else 1 << 30
-    wanted = set(selection.frames(count))
+    if count is None and selection.needs_count:
+        count = frame_count(reader)   # a pass over the stream only for 'last'
     for txs in frame_groups(reader):
         number = txs[0].frame
-        if number not in wanted:
+        if not selection.wants(number, count):
             apply_all(shadow, txs)
             continue
         at_start = None

@@ -29,6 +29,22 @@ class Selection:
             out.extend(f for f in range(lo, top + 1) if 0 <= f < count and f not in out)
         return out
 
+    @property
+    def needs_count(self) -> bool:
+        """Whether ``last`` is used, so that the stream's frame count is needed."""
+        return any(lo < 0 for lo, _ in self.ranges)
+
+    def wants(self, frame: int, count: int | None = None) -> bool:
+        """Whether ``frame`` is selected (``count`` only matters when ``needs_count``)."""
+        for lo, hi in self.ranges:
+            if lo < 0:
+                if count is None:
+                    raise ValueError(f"frame selection {self.text!r} uses 'last': the frame count is needed")
+                lo = count - 1
+            if lo <= frame and (hi is None or frame <= hi):
+                return count is None or frame < count
+        return False
+
     def shows(self, name: str) -> bool:
         """Whether a block or region called ``name`` passes the filter."""
         return not self.names or name in self.names
