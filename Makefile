@@ -74,7 +74,8 @@ soak: $(STAMP)
 golden: $(STAMP)
 	$(PY) -m examples.make_golden
 
-# Regenerate the golden command streams of tests/streams/golden/ (diff them before committing).
+# Regenerate the golden command streams of tests/streams/golden/ and the framebuffers each
+# renders in every precision variant (NAME.npz; diff the streams before committing).
 golden-streams: $(STAMP)
 	$(PY) tests/streams/golden_streams.py
 
