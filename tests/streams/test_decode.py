@@ -119,4 +119,5 @@ def test_texture_writes_decode_as_tiles_and_texels_at_their_positions():
     assert len(seen) == words.size - start
     assert {k for *_, k in seen} == set(range(start, words.size))
     assert len(tiles) == 7 + 2  # level 0 (4x2 tiles of 64 words) from tile 1 on, level 1's 2x1
-    assert tiles[0].startswith("tile (1, 0) of level 0 (32x16)") and tiles[-1].startswith("tile (1, 0) of level 1 (16x8)")
+    assert tiles[0].startswith("tile (1, 0) of level 0 (32x16)")
+    assert tiles[-1].startswith("tile (1, 0) of level 1 (16x8)")
