@@ -19,6 +19,7 @@ from rchal.capture import format as fmt
 from rchal.capture.reader import StreamReader
 from rcstream.replay import replay
 
+pytestmark = pytest.mark.e2e
 ROOT = Path(__file__).resolve().parents[2]
 URL_WAIT = 180.0
 """Seconds a server may take to print its URL (it imports numba and the device model)."""
