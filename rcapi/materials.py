@@ -51,6 +51,8 @@ class _Stamped:
     """Remembers the rc* call (the provenance label in force) that last set one of its
     fields, so that the upload rcFinish makes of deferred state can name that call."""
 
+    _stamp: tuple[int, str]   # (order of the change, label of the call); not a dataclass field
+
     def __setattr__(self, name: str, value) -> None:
         object.__setattr__(self, name, value)
         object.__setattr__(self, "_stamp", (next(_changes), label_text(current())))
