@@ -202,7 +202,7 @@ def test_deferred_material_writes_name_the_call_that_changed_the_material(tmp_pa
     the slot (rcFinish/rcMaterialfv/set_material), and that call is among the api_call
     records the stream holds before the write; material 0 as the context made it is
     ``defaults``. (The driver's reset writes before the first call carry no label.)"""
-    from golden_streams import capture as capture_example
+    from .golden_streams import capture as capture_example
     from rchal.spec.registers import MATERIAL
     path = tmp_path / "cornell.rcs"
     capture_example("guide_9_4_cornell_box", path)
