@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import struct
+from typing import BinaryIO
 
 try:
     import zstandard
@@ -81,8 +82,8 @@ def map_revision() -> str:
             h.update(repr((f.name, f.offset, f.lsb, f.width, f.kind, f.access, f.reset)).encode())
     for r in RECORDS:
         h.update(repr((r.name, r.size, sorted(r.constant.items()))).encode())
-        for f in r.fields:
-            h.update(repr((f.name, f.bit, f.width, f.kind)).encode())
+        for rf in r.fields:
+            h.update(repr((rf.name, rf.bit, rf.width, rf.kind)).encode())
     return h.hexdigest()[:12]
 
 
@@ -115,7 +116,7 @@ class StreamWriter:
 
     def __init__(self, path, header: bytes, version: int = FORMAT_VERSION, level: int = LEVEL) -> None:
         self._cctx = compressor(level)
-        self._file = open(path, "wb")
+        self._file: BinaryIO | None = open(path, "wb")
         self._file.write(preamble(version))
         self._buf = bytearray(header)
         self.seq = 0

@@ -158,7 +158,8 @@ class CaptureTransport(Transport):
         return out
 
     def _wait_reg(self, addr: int, mask: int, value: int, timeout: float):
-        result = self.inner.wait_reg(addr, mask, value, timeout)
+        # an optional capability of a transport, looked up as Hal.wait_for looks it up
+        result = getattr(self.inner, "wait_reg")(addr, mask, value, timeout)
         with self._lock:
             self._add(fmt.WAIT, addr, mask, fmt.WAIT_BODY.pack(
                 value, int(result.word), float(timeout), float(result.waited), int(bool(result.reached))))
@@ -216,7 +217,7 @@ def _arg(v) -> str:
     try:
         a = np.ascontiguousarray(v)
         if a.dtype != object:
-            return f"array{list(a.shape)} {a.dtype} crc {zlib.crc32(a.view(np.uint8).reshape(-1)):08x}"
+            return f"array{list(a.shape)} {a.dtype} crc {zlib.crc32(a.view(np.uint8).reshape(-1).data):08x}"
     except (TypeError, ValueError):
         pass
     return f"<{type(v).__name__}>"
