@@ -15,4 +15,5 @@ from .errors import RCError
 from .entry import ContextClosed
 from .entry import current as current_context
 
-__all__ = [n for n in dir(_constants) if n.startswith("RC_")] + list(_functions) + ["Context", "ContextClosed", "RCFramework"]
+__all__ = [n for n in dir(_constants) if n.startswith("RC_")] + list(_functions) + [
+    "Context", "ContextClosed", "FrameLog", "RCError", "RCFramework", "RCFrameworkError", "RunLog", "current_context"]

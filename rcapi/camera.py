@@ -57,11 +57,11 @@ def rcViewport(ctx, x, y, width, height) -> None:
     ctx.camera.viewport = [x, y, width, height]
 
 
-def _frustum(ctx, l, r, b, t, n, f) -> None:
-    if not (n > 0 and f > 0) or l == r or b == t or n == f:
-        raise invalid_value(f"frustum ({l}, {r}, {b}, {t}, {n}, {f}): needs near > 0, far > 0, "
+def _frustum(ctx, left, r, b, t, n, f) -> None:
+    if not (n > 0 and f > 0) or left == r or b == t or n == f:
+        raise invalid_value(f"frustum ({left}, {r}, {b}, {t}, {n}, {f}): needs near > 0, far > 0, "
                             "left != right, bottom != top, near != far")
-    ctx.camera.set_extent(abs(r - l), abs(t - b), n)
+    ctx.camera.set_extent(abs(r - left), abs(t - b), n)
 
 
 @api

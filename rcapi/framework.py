@@ -124,8 +124,8 @@ class RunLog:
 def _parse_size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"size {text!r}: expected WIDTHxHEIGHT, e.g. 800x480")
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"size {text!r}: expected WIDTHxHEIGHT, e.g. 800x480") from err
     if w < 1 or h < 1:
         raise argparse.ArgumentTypeError(f"size {text!r}: width and height must be >= 1")
     return w, h
@@ -385,7 +385,7 @@ class RCFramework:
             run = app.run(frames=a.frames, out_dir=None if a.no_png else a.out, device=a.device,
                           window=a.window)
         except RCFrameworkError as e:
-            raise SystemExit(str(e))
+            raise SystemExit(str(e)) from e
         if not a.quiet:
             print(run.summary())
         return run

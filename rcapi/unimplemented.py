@@ -27,7 +27,7 @@ def _stub(name: str):
     def stub(ctx, *args, **kwargs):
         raise invalid_operation(f"{name} is not implemented by the RayCore API")
     stub.__name__ = stub.__qualname__ = name
-    stub.__doc__ = f"Not implemented by the RayCore API: records RC_INVALID_OPERATION (API.md 0.1)."
+    stub.__doc__ = "Not implemented by the RayCore API: records RC_INVALID_OPERATION (API.md 0.1)."
     return api(stub)
 
 
