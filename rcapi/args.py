@@ -124,7 +124,11 @@ def out(params, result: np.ndarray):
     if isinstance(params, (list, array.array, bytearray)):
         if len(params) < result.size:
             raise TypeError(f"output array of {len(params)} values; this query returns {result.size}")
-        params[:result.size] = type(params)(result.tolist()) if isinstance(params, bytearray) else \
-            result.tolist() if isinstance(params, list) else array.array(params.typecode, result.tolist())
+        if isinstance(params, bytearray):
+            params[:result.size] = type(params)(result.tolist())
+        elif isinstance(params, list):
+            params[:result.size] = result.tolist()
+        else:
+            params[:result.size] = array.array(params.typecode, result.tolist())
         return params
     raise TypeError(f"output array must be a numpy array, list or array.array, not {type(params).__name__}")

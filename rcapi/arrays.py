@@ -72,7 +72,7 @@ class ClientArray:
         self.size = kind.default_size
         self.type = RC_FLOAT
         self.stride = 0
-        self.pointer = None
+        self.pointer: object = None  # client memory: a numpy array, bytes, memoryview, array.array
         self.buffer = 0
         self.offset = 0
 
@@ -98,6 +98,7 @@ class ClientArray:
         if self.buffer:
             return self.buffer_object(ctx).size, self.offset, self.effective_stride
         if self._converted():
+            assert isinstance(self.pointer, np.ndarray)  # _converted: is_values(self.pointer)
             return self.pointer.size * DTYPES[self.type].itemsize, 0, self.effective_stride
         return raw_bytes(self.pointer, f"{self.kind.name} pointer").size, 0, self.effective_stride
 

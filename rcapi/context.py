@@ -24,6 +24,8 @@ from __future__ import annotations
 import functools
 import os
 
+import numpy as np
+
 from rchal import open_hal
 from rchal.spec.registers import VARIANTS
 from rcddk.driver import Driver
@@ -33,7 +35,7 @@ from .buffers import BufferState
 from .camera import MAX_VIEWPORT, CameraState
 from .entry import REGISTRY, make_current, peek_current
 from .errors import ErrorSlot
-from .frame import DeviceSync, FrameState
+from .frame import DeviceSync, FrameRecord, FrameState
 from .lights import LightTable
 from .materials import MaterialTable
 from .matrices import MatrixState
@@ -91,9 +93,9 @@ class Context:
                 hal.close()
                 raise
         self.sync = DeviceSync(self.driver)
-        self.framebuffer = None
-        self.last_frame = None
-        self._previous = []
+        self.framebuffer: np.ndarray | None = None
+        self.last_frame: FrameRecord | None = None
+        self._previous: list[Context | None] = []
         self._replaced = peek_current()  # what ``with`` restores when it enters a new context
         make_current(self)
 

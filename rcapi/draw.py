@@ -25,9 +25,9 @@ from .errors import invalid_operation, invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 from .matrices import PALETTE_SIZE, normal_matrix
 
-INDEX_DTYPES = {RC_UNSIGNED_BYTE: np.dtype("u1"), RC_BYTE: np.dtype("u1"),
-                RC_UNSIGNED_SHORT: np.dtype("<u2"), RC_SHORT: np.dtype("<u2"),
-                RC_UNSIGNED_INT: np.dtype("<u4"), RC_INT: np.dtype("<u4")}
+INDEX_DTYPES: dict[int, np.dtype] = {RC_UNSIGNED_BYTE: np.dtype("u1"), RC_BYTE: np.dtype("u1"),
+                                     RC_UNSIGNED_SHORT: np.dtype("<u2"), RC_SHORT: np.dtype("<u2"),
+                                     RC_UNSIGNED_INT: np.dtype("<u4"), RC_INT: np.dtype("<u4")}
 INDEX_TYPES = Enums.of_values("index type", INDEX_DTYPES,
                               doc="the signed names are read unsigned, as the vendor does")
 SHADED_ARRAYS = (RC_VERTEX_ARRAY, RC_NORMAL_ARRAY, RC_TEXTURE_COORD_ARRAY, RC_COLOR_ARRAY)

@@ -27,7 +27,7 @@ import numpy as np
 
 from rcddk.driver import DeviceError
 from rcddk.scene import Camera, Light, Material, Options, TriangleSet
-from rcddk.textures import release_texture, texture_word, upload_texture
+from rcddk.textures import TextureUpload, release_texture, texture_word, upload_texture
 from rchal.provenance import provenance
 
 from . import args
@@ -89,7 +89,7 @@ class DeviceSync:
     def __init__(self, driver) -> None:
         self.driver = driver
         self.materials: dict[int, Material] = {}
-        self.uploads: dict[int, tuple[object, int, object]] = {}  # id(obj) -> (obj, version, up)
+        self.uploads: dict[int, tuple[object, int, TextureUpload]] = {}  # id(obj) -> (obj, version, up)
 
     def _upload(self, tex):
         if tex is None or not tex.has_image:

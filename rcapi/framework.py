@@ -51,6 +51,7 @@ import os
 import sys
 import time
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -59,6 +60,7 @@ from rcsdk.jitnotice import CompileNotice
 from .constants import RC_NO_ERROR, RC_RGB, RC_UNSIGNED_BYTE
 from .context import Context
 from .errors import ERROR_NAMES
+from .frame import FrameRecord
 
 TEST_MODE_FRAMES = 3
 
@@ -102,7 +104,7 @@ class RunLog:
     frames: list[FrameLog] = field(default_factory=list)
 
     @property
-    def images(self) -> list[np.ndarray]:
+    def images(self) -> list[np.ndarray | None]:  # None: a frame of a run with keep_images=False
         return [f.image for f in self.frames]
 
     @property
@@ -260,7 +262,7 @@ class RCFramework:
     def _run(self, frames, out_dir, device, window, keep_images, strict, log, progress) -> RunLog:
         say = log if log is not None else (lambda msg: print(msg, file=sys.stderr))
         self._test_mode = frames is None
-        limit = TEST_MODE_FRAMES if frames is None else int(frames)
+        limit: int | None = TEST_MODE_FRAMES if frames is None else int(frames)
         win = None
         if window:
             why = window_unavailable()
@@ -274,11 +276,13 @@ class RCFramework:
                     + (f" into {out_dir}/" if out_dir else ""))
             elif frames is None:
                 self._test_mode, limit = False, None  # a window runs until closed
+        assert self.name is not None  # __init__ gives it the module's name
         run = RunLog(self.name, self.title, self.width, self.height, device)
         t_run = time.perf_counter()
         self.context = ctx = Context(self.width, self.height, device=device)
         try:
             with ctx:
+                assert ctx.driver is not None  # a Context made with render=True has one
                 t0 = time.perf_counter()
                 uploads = ctx.driver.static_uploads
                 ok = self.on_initialize()
@@ -297,6 +301,7 @@ class RCFramework:
                         break
                     self._check_errors(f"frame {f.index}", strict, say)
                     if win is not None:
+                        assert f.image is not None  # _frame sets it from rcReadPixels
                         win.show(f.image)
                     if not keep_images:
                         f.image = None
@@ -322,7 +327,11 @@ class RCFramework:
         t1 = time.perf_counter()
         ctx.rcFinish()
         t2 = time.perf_counter()
-        rec, d = ctx.last_frame, ctx.driver
+        # rcFinish recorded the frame unless it failed before (an open static scene in the
+        # first frame, error checking off): then, as before, rec is None and len(rec.static)
+        # raises AttributeError
+        rec, d = cast(FrameRecord, ctx.last_frame), ctx.driver
+        assert d is not None  # _run made the context with render=True
         img = ctx.framebuffer
         h, w = (img.shape[:2] if img is not None else (0, 0))
         image = ctx.rcReadPixels(0, 0, w, h, RC_RGB, RC_UNSIGNED_BYTE)
@@ -345,6 +354,7 @@ class RCFramework:
 
     def _check_errors(self, where: str, strict: bool, say) -> None:
         ctx = self.context
+        assert ctx is not None  # called by _run, which holds the context
         why = ctx.errors.why
         code = ctx.rcGetError()
         if code != RC_NO_ERROR:

@@ -143,10 +143,10 @@ def rcLightx(ctx, light, pname, param) -> None:
 def _lightv(ctx, light, pname, params, kind: str) -> None:
     pname = args.enum(pname, "pname")
     if pname in SCALARS:
-        v = float(args.values(params, 1, kind)[0])
-        _check_scalar(pname, v)
+        value = float(args.values(params, 1, kind)[0])
+        _check_scalar(pname, value)
         i = light_index(light)
-        _set_scalar(ctx.lights.lights[i], pname, v)
+        _set_scalar(ctx.lights.lights[i], pname, value)
         return
     i = light_index(light)
     LIGHT_PARAMETERS.check(pname)

@@ -28,7 +28,8 @@ def lowest_free_names(used: Collection[int], n: int, limit: int | None = None) -
         free = limit - 1 - sum(1 for u in used if 1 <= u < limit)
         if n > free:
             raise RCError(RC_OUT_OF_MEMORY, f"{n} names asked, {free} free below {limit}")
-    out, name = [], 1
+    out: list[int] = []
+    name = 1
     while len(out) < n:
         if name not in used:
             out.append(name)

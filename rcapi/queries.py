@@ -87,7 +87,9 @@ def state_values(ctx, pname: int) -> tuple[np.ndarray, str]:
     if pname in CONSTANT_INTS:
         return np.array(CONSTANT_INTS[pname], dtype=np.float64), "int"
     if pname in BOOL_CAPS:
-        return np.array([float(cap_state(ctx, pname))]), "int"
+        state = cap_state(ctx, pname)
+        assert state is not None, f"{pname}: in BOOL_CAPS, unknown to cap_state"
+        return np.array([float(state)]), "int"
     if pname in ZERO_PNAMES:
         return np.zeros(1), "int"
     if pname in MATRIX_PNAMES:

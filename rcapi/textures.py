@@ -53,6 +53,7 @@ class TextureObject:
 
     @property
     def size(self) -> tuple[int, int]:
+        assert self.levels is not None, f"texture {self.name}: its size asked before an image"
         h, w = self.levels[0].shape[:2]
         return w, h
 

@@ -23,6 +23,8 @@ has stride 20, not 40), as PyOpenGL passes the converted array on.
 """
 from __future__ import annotations
 
+from typing import TypeGuard
+
 import numpy as np
 
 from .buffers import raw_bytes
@@ -30,13 +32,14 @@ from .constants import (RC_BYTE, RC_FIXED, RC_FLOAT, RC_INT, RC_SHORT, RC_UNSIGN
                         RC_UNSIGNED_INT, RC_UNSIGNED_SHORT)
 from .errors import constant_name, invalid_value
 
-DTYPES = {RC_BYTE: np.dtype("i1"), RC_UNSIGNED_BYTE: np.dtype("u1"), RC_SHORT: np.dtype("<i2"),
-          RC_UNSIGNED_SHORT: np.dtype("<u2"), RC_INT: np.dtype("<i4"),
-          RC_UNSIGNED_INT: np.dtype("<u4"), RC_FIXED: np.dtype("<i4"), RC_FLOAT: np.dtype("<f4")}
+DTYPES: dict[int, np.dtype] = {
+    RC_BYTE: np.dtype("i1"), RC_UNSIGNED_BYTE: np.dtype("u1"), RC_SHORT: np.dtype("<i2"),
+    RC_UNSIGNED_SHORT: np.dtype("<u2"), RC_INT: np.dtype("<i4"),
+    RC_UNSIGNED_INT: np.dtype("<u4"), RC_FIXED: np.dtype("<i4"), RC_FLOAT: np.dtype("<f4")}
 """The C type of each type constant, as little-endian numpy dtypes."""
 
 
-def is_values(obj) -> bool:
+def is_values(obj) -> TypeGuard[np.ndarray]:
     """A numpy array whose elements are numbers to convert (not raw memory)."""
     return isinstance(obj, np.ndarray) and obj.dtype.fields is None and obj.dtype.kind in "biuf" \
         and obj.dtype != np.uint8
