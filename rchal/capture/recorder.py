@@ -159,7 +159,10 @@ class CaptureTransport(Transport):
 
     def _wait_reg(self, addr: int, mask: int, value: int, timeout: float):
         # an optional capability of a transport, looked up as Hal.wait_for looks it up
-        result = getattr(self.inner, "wait_reg")(addr, mask, value, timeout)
+        wait_reg = getattr(self.inner, "wait_reg", None)
+        if wait_reg is None:
+            raise TypeError(f"{type(self.inner).__name__} cannot wait on the device side (no wait_reg)")
+        result = wait_reg(addr, mask, value, timeout)
         with self._lock:
             self._add(fmt.WAIT, addr, mask, fmt.WAIT_BODY.pack(
                 value, int(result.word), float(timeout), float(result.waited), int(bool(result.reached))))
