@@ -371,6 +371,16 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _progress(items: list) -> tuple:
+    """(the items, wrapped in a tqdm bar on stderr when tqdm is installed; a function that
+    prints a line above the bar)."""
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return items, lambda line: print(line, file=sys.stderr, flush=True)
+    return tqdm(items, desc="runs", unit="run", file=sys.stderr), lambda line: tqdm.write(line, file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--size", type=parse_size, default=(800, 480), help="WIDTHxHEIGHT (800x480)")
@@ -398,18 +408,18 @@ def main(argv: list[str] | None = None) -> int:
     runs: dict[tuple[str, str], Run] = {}
     cache: dict = {}
     t0 = time.perf_counter()
-    for s in scenes:
-        for v in VARIANTS:
-            t = time.perf_counter()
-            try:
-                r = (run_example(s, v, size, frames) if s in examples
-                     else run_stress(s, v, size, frames, cache))
-            except Exception as e:
-                r = Run(s, v, error=f"{type(e).__name__}: {str(e).splitlines()[0][:80]}")
-                traceback.print_exc(file=sys.stderr)
-            runs[(s, v)] = r
-            print(f"  {s:<36} {v:<5} {r.ms:8.1f} ms/frame  ({time.perf_counter() - t:5.1f} s)"
-                  + (f"  {r.error}" if r.error else ""), file=sys.stderr, flush=True)
+    bar, say = _progress([(s, v) for s in scenes for v in VARIANTS])
+    for s, v in bar:
+        t = time.perf_counter()
+        try:
+            r = (run_example(s, v, size, frames) if s in examples
+                 else run_stress(s, v, size, frames, cache))
+        except Exception as e:
+            r = Run(s, v, error=f"{type(e).__name__}: {str(e).splitlines()[0][:80]}")
+            traceback.print_exc(file=sys.stderr)
+        runs[(s, v)] = r
+        say(f"  {s:<36} {v:<5} {r.ms:8.1f} ms/frame  ({time.perf_counter() - t:5.1f} s)"
+            + (f"  {r.error}" if r.error else ""))
     alternated = {}
     for s in examples:
         if s not in scenes:
