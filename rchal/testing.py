@@ -1,4 +1,4 @@
-"""Test tooling for links: an in-memory pipe pair and a fault-injecting relay (a bad cable).
+"""Test tooling: an in-memory pipe pair, a fault-injecting relay (a bad cable), a silent board.
 
 Both ends of the link are tested with these, alone and together, so they sit in rchal (which
 tests of the device server may import) and depend on the wire contract only (``rchal.wire``).
@@ -8,7 +8,8 @@ bytes between two streams both ways and, at a given byte error rate, drops a byt
 of its bits, sends it twice, or holds it (and everything behind it) back for ``delay``
 seconds. A seeded RNG per direction picks where and what; ``injected`` counts every fault.
 The cable can be pulled now (``pull_cable``) or after a given number of forwarded bytes, and
-plugged back (``replug``).
+plugged back (``replug``). ``SilentBoard`` is a transport whose every read answers zeros:
+to the driver a real board (SIMX.id reads 0) that never ends a frame.
 """
 from __future__ import annotations
 
@@ -18,10 +19,13 @@ import threading
 import time
 from typing import Mapping
 
+import numpy as np
+
+from .transport import ProgressCallback, Transport
 from .wire.bytestream import ByteStream
 from .wire.errors import StreamClosed
 
-__all__ = ["FAULT_KINDS", "FaultyRelay", "PipeStream", "pipe_pair"]
+__all__ = ["FAULT_KINDS", "FaultyRelay", "PipeStream", "SilentBoard", "pipe_pair"]
 
 
 # the in-memory pipe ---------------------------------------------------------------------------
@@ -224,3 +228,25 @@ class FaultyRelay:
         if self.rate == 0.0:
             return math.inf
         return math.floor(math.log(1.0 - rng.random()) / math.log1p(-self.rate))
+
+
+# a silent board -------------------------------------------------------------------------------
+class SilentBoard(Transport):
+    """A board as far as the driver can tell: 64 MiB, every read zeros, every write taken."""
+
+    MEMORY = 64 << 20
+
+    def read_regs(self, addr: int, count: int) -> np.ndarray:
+        return np.zeros(count, np.uint32)
+
+    def write_regs(self, addr: int, words: np.ndarray) -> None:
+        pass
+
+    def read_mem(self, addr: int, nbytes: int, progress: ProgressCallback | None = None) -> np.ndarray:
+        return np.zeros(nbytes, np.uint8)
+
+    def write_mem(self, addr: int, data: np.ndarray, progress: ProgressCallback | None = None) -> None:
+        pass
+
+    def mem_size(self) -> int:
+        return self.MEMORY

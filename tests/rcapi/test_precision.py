@@ -1,12 +1,11 @@
 """Precision selection (DESIGN 6): Context(precision=), ?precision= in the URL, RC_PRECISION,
 Context.set_precision, and rcGetString(RC_PRECISION_SIMX)."""
-import numpy as np
 import pytest
 
 from rcapi import (RC_EXTENSIONS, RC_INVALID_ENUM, RC_NO_ERROR, RC_PRECISION_SIMX, Context,
                    rcGetError, rcGetString)
 from rchal.hal import Hal
-from rchal.transport import Transport
+from rchal.testing import SilentBoard
 from rchal.spec.registers import SIMX
 
 URL = "inproc://?memory_mib=16"
@@ -54,29 +53,12 @@ def test_without_a_device_the_requested_one(monkeypatch):
         Context(16, 16, render=False, precision="F64")
 
 
-class BoardTransport(Transport):
-    """A real board as far as the driver can tell: SIMX.id answers 0."""
-
-    def read_regs(self, addr, count):
-        return np.zeros(count, np.uint32)
-
-    def write_regs(self, addr, words):
-        pass
-
-    def read_mem(self, addr, nbytes, progress=None):
-        return np.zeros(nbytes, np.uint8)
-
-    def write_mem(self, addr, data, progress=None):
-        pass
-
-    def mem_size(self):
-        return 64 << 20
 
 
 def test_a_real_board_has_no_precision_extension(monkeypatch):
     import rcapi.context as context_module
     monkeypatch.delenv("RC_PRECISION", raising=False)
-    monkeypatch.setattr(context_module, "open_hal", lambda url: Hal(BoardTransport()))
+    monkeypatch.setattr(context_module, "open_hal", lambda url: Hal(SilentBoard()))
     with Context(16, 16):
         assert rcGetString(RC_EXTENSIONS) == ""
         assert rcGetString(RC_PRECISION_SIMX) is None and rcGetError() == RC_INVALID_ENUM

@@ -7,12 +7,12 @@ import pytest
 from rchal import Hal, open_hal
 from rchal.hal import DeviceTimeout
 from rchal.spec.registers import BLOCKS, CONTROL
-from rchal.transport import Transport
+from rchal.testing import SilentBoard
 from rcddk.driver import Driver
 from rcddk.scene import Camera, Material, TriangleSet
 
 
-class RecordingTransport(Transport):
+class RecordingTransport(SilentBoard):
     """A device that never finishes: records the order of register writes."""
 
     def __init__(self):
@@ -26,15 +26,6 @@ class RecordingTransport(Transport):
         self.writes.append(addr)
         for i, w in enumerate(words):
             self.regs[addr + 4 * i] = int(w)
-
-    def read_mem(self, addr, nbytes, progress=None):
-        return np.zeros(nbytes, np.uint8)
-
-    def write_mem(self, addr, data, progress=None):
-        pass
-
-    def mem_size(self):
-        return 64 << 20
 
 
 def block_of(addr):

@@ -6,7 +6,7 @@ from rchal.hal import Hal
 from rchal.spec.records import (F32_STATE_LIGHTS, F32_STATE_MATERIALS, FRAME_F32, LIGHT_F32,
                                 MATERIAL_F32, PRIMITIVE_INFO_F32, TRIANGLE_F32)
 from rchal.spec.registers import SIMX
-from rchal.transport import Transport
+from rchal.testing import SilentBoard
 from rchal.transports.inproc import InprocTransport
 from rcdevice_sim.device import Device
 from rcddk.driver import Driver
@@ -117,33 +117,16 @@ def test_dynamic_and_group_boxes_in_f32():
     assert box["min_x"][1] <= TRI[0, :, 0].min() + 0.5 and box["max_y"][0] >= TRI[0, :, 1].max()
 
 
-class BoardTransport(Transport):
-    """A real board: SIMX.id answers 0."""
-
-    def read_regs(self, addr, count):
-        return np.zeros(count, np.uint32)
-
-    def write_regs(self, addr, words):
-        pass
-
-    def read_mem(self, addr, nbytes, progress=None):
-        return np.zeros(nbytes, np.uint8)
-
-    def write_mem(self, addr, data, progress=None):
-        pass
-
-    def mem_size(self):
-        return 64 << 20
 
 
 def test_a_real_board_only_takes_f24():
-    d = Driver(Hal(BoardTransport()), 8, 8)
+    d = Driver(Hal(SilentBoard()), 8, 8)
     assert not d.is_model and d.precision == "f24"
     d.set_precision("f24")
     with pytest.raises(ValueError, match="real board"):
         d.set_precision("f64")
     with pytest.raises(ValueError, match="real board"):
-        Driver(Hal(BoardTransport()), 8, 8, precision="f32")
+        Driver(Hal(SilentBoard()), 8, 8, precision="f32")
 
 
 def test_the_transport_names_the_precision():
