@@ -9,6 +9,9 @@ Nodes: a tuple (axis uint8, split float32, ints (M, 3) int64, box (M, 6) float32
 ints columns INDEX (right child or list start), COUNT (triangles) and DEPTH (root = 0).
 Work stack: a tuple (ints (S, 4) int64: segment offset, count, parent to patch or -1,
 depth; box (S, 6) float32). All arrays grow on demand (numba, no Python objects).
+The three per-node steps (open_node, no_progress, push_children) are inlined into the
+builders' loops at numba IR level, as the loops had them before they were written once:
+called, each paid the reference counting of the arrays it takes and returns on every node.
 """
 from __future__ import annotations
 
@@ -55,7 +58,7 @@ def new_stack(n, box):
     return s_int, s_box
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def open_node(stack, sp, nodes, cur, base):
     """Record work item sp as node cur; its parent's right-child field gets cur - base.
 
@@ -83,7 +86,7 @@ def open_node(stack, sp, nodes, cur, base):
     return off, n, depth, box, (axis, split, ints, boxes)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def no_progress(box, a, p, n, nl, nr):
     """True if a split at p on axis a gives a child equal to the node in count and box.
 
@@ -93,7 +96,7 @@ def no_progress(box, a, p, n, nl, nr):
     return (nl == n and p == box[3 + a]) or (nr == n and p == box[a])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def push_children(stack, sp, parent, depth, box, a, p, off_r, nr, off_l, nl):
     """Push the right child (patching `parent`) and then the left child of a split at p.
 
