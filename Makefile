@@ -59,15 +59,20 @@ check: $(STAMP)
 # Compile the kernels of every variant ahead, two processes at a time.
 warmup: $(STAMP)
 	$(WARMUP_ALL)
-# The long runs, bounded by SOAK_SECONDS in all for the fuzzers: coverage-guided fuzzing
-# (atheris, the `fuzz` extra) of the link decoder and of the device's scene decoder, a third
-# each, seeded by tests/corpus/ (new inputs in out/corpus/), then the long versions of the fuzz and stress tests
-# (RCSDK_SOAK=1 makes the tests marked soak run long).
-SOAK_SECONDS ?= 600
+# The long runs: coverage-guided fuzzing (atheris, the `fuzz` extra) of the link decoder, the
+# device's scene decoder and the command-stream decoder, SOAK_SECONDS each, seeded by
+# tests/corpus/ (new inputs in out/corpus/); SOAK_PROGRAMS random device programs over two
+# processes (fuzz/programs.py); then the long versions of the fuzz and stress tests
+# (RCSDK_SOAK=1 makes the tests marked soak run long). `make soak SOAK_SECONDS=3600
+# SOAK_PROGRAMS=1000000` is the issue-19 scale (about 4 hours on 2 cores).
+SOAK_SECONDS ?= 200
+SOAK_PROGRAMS ?= 20000
 soak: $(STAMP)
 	$(PY) -m pip install -q -e '.[fuzz]'
-	$(PY) -m fuzz link --seconds $$(( $(SOAK_SECONDS) / 3 ))
-	$(PY) -m fuzz scene --seconds $$(( $(SOAK_SECONDS) / 3 ))
+	$(PY) -m fuzz link --seconds $(SOAK_SECONDS)
+	$(PY) -m fuzz scene --seconds $(SOAK_SECONDS)
+	$(PY) -m fuzz stream --seconds $(SOAK_SECONDS)
+	$(PY) -m fuzz.programs --frames $(SOAK_PROGRAMS) --workers 2
 	RCSDK_SOAK=1 $(PY) -m pytest -m soak
 
 # Regenerate the golden images of tests/golden/ (look at them before committing).

@@ -1,6 +1,6 @@
 """``python -m fuzz TARGET [--seconds S] [--corpus DIR]``: coverage-guided fuzzing with atheris.
 
-TARGET is a module of this package (``link``, ``scene``). The Python functions of the
+TARGET is a module of this package (``link``, ``scene``, ``stream``). The Python functions of the
 target's modules are instrumented for coverage (numba-compiled ones cannot be: numba compiles
 from the original bytecode, and their branches are not seen). The kept corpus
 tests/corpus/TARGET (the cases ``make test`` replays) seeds the run; new inputs and any
@@ -18,7 +18,9 @@ import os
 import sys
 from types import ModuleType
 
-INSTRUMENTED = {"link": ("rchal.wire.codec",), "scene": ("rcdevice_sim.scene", "rcdevice_sim.memory")}
+INSTRUMENTED = {"link": ("rchal.wire.codec",), "scene": ("rcdevice_sim.scene", "rcdevice_sim.memory"),
+                "stream": ("rchal.capture.reader", "rcstream.decode", "rcstream.shadow", "rcstream.check",
+                           "rcstream.regs", "rcstream.info", "rcstream.jsonl")}
 """The modules whose coverage guides each target."""
 
 

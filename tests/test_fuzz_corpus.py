@@ -15,7 +15,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))  # the fuzz package sits beside the SDK's packages, not installed
 CORPUS = ROOT / "tests" / "corpus"
-TARGETS = ("link", "scene")
+TARGETS = ("link", "scene", "stream")
 CASE_LIMIT_S = 10.0
 """Seconds one case may take (they take milliseconds; the first scene case loads numba's cache)."""
 

@@ -52,6 +52,8 @@ FLAG_HASHED = 1
 HASH_LIMIT = 64 << 20
 """Memory reads longer than this many bytes are kept as their BLAKE2b-256 digest."""
 DIGEST_BYTES = 32
+MAX_MEM_SIZE = 1 << 32
+"""The largest device memory a header may declare: every device address is a 32-bit word."""
 CHUNK_LIMIT = 8 << 20
 """Raw bytes after which the recorder ends a chunk even within a frame."""
 LEVEL = 1

@@ -1,10 +1,15 @@
 """Reading a stream file: chunk by chunk, never the whole file at once.
 
 ``StreamReader(path)`` checks the preamble (a wrong format version names both versions) and
-the header (a stream of another register-map revision is refused naming both), then
-``records()`` yields ``Tx`` objects in stream order. A chunk whose checksum or length does
-not hold raises ``StreamError`` naming the chunk; a file that ends inside a chunk (a process
-killed while writing) reads up to its last complete chunk and ``stopped`` says where.
+the header (UTF-8 JSON holding what a reader relies on: ``mem_size`` 1..4 GiB, ``info`` as 4
+words, ``url`` and ``revision`` strings; a stream of another register-map revision is
+refused naming both), then ``records()`` yields ``Tx`` objects in stream order. A chunk whose
+checksum or length does not hold, or a record no recorder writes (a length past its chunk,
+text that is not UTF-8, a wait with a reached flag other than 0 / 1 or a time that is not
+finite), raises ``StreamError`` naming the chunk, so nothing downstream meets a value the
+format does not allow; a file that ends inside a chunk (a process killed while writing)
+reads up to its last complete chunk and ``stopped`` says where. A file is never read whole,
+and nothing is allocated from a size the file declares beyond those bounds.
 
 Frames: frame 0 starts with the stream; a frame ends at its FRAME_END marker and the reads
 that follow it (framebuffer read-back, counters); the next frame starts at the first write
@@ -14,6 +19,7 @@ write stay in the last frame.
 from __future__ import annotations
 
 import json
+import math
 import os
 import zlib
 from dataclasses import dataclass, field
@@ -22,9 +28,12 @@ from typing import Iterator
 
 import numpy as np
 
+from ..spec.registers import INFO
 from . import format as fmt
 
 _OPENS = (fmt.REG_WRITE, fmt.MEM_WRITE, fmt.API_CALL)
+_TEXTS = (fmt.LABEL, fmt.API_CALL)
+"""Record kinds whose payload is text (UTF-8, as the recorder writes it)."""
 
 
 @dataclass(slots=True)
@@ -111,9 +120,12 @@ class StreamReader:
         if first is None:
             raise StreamError(f"{self.path}: no complete header chunk ({self.stopped or 'empty'})")
         try:
-            values = json.loads(first.raw)
+            values = json.loads(first.raw.decode("utf-8"))
         except ValueError:
-            raise StreamError(f"{self.path}: chunk 0 (the header) is not JSON") from None
+            raise StreamError(f"{self.path}: chunk 0 (the header) is not UTF-8 JSON") from None
+        problem = _header_problem(values)
+        if problem:
+            raise StreamError(f"{self.path}: chunk 0 (the header): {problem}")
         self.header = Header(values, version, first.raw)
         mine = fmt.map_revision()
         if values.get("revision") != mine and not any_revision:
@@ -184,6 +196,11 @@ class StreamReader:
                                       f"corrupt (record kind {kind} with {n} at offset {pos - size})")
                 data = raw[pos:pos + plen]
                 pos += plen
+                bad = _payload_problem(kind, data)
+                if bad:
+                    raise StreamError(f"{self.path}: chunk {chunk.seq} at byte {chunk.offset} is "
+                                      f"corrupt (a {fmt.KINDS[kind]} record at offset {pos - plen - size} "
+                                      f"{bad})")
                 if kind == fmt.LABEL:
                     names[addr] = data.decode()
                     if not labels:
@@ -201,6 +218,37 @@ class StreamReader:
                                       f"it is defined")
                 yield Tx(kind, flags, label, t_ns, addr, n, data, frame, seq, lid, chunk.seq)
                 seq += 1
+
+
+def _payload_problem(kind: int, data: bytes) -> str | None:
+    """What no recorder writes in a payload of ``kind`` (so export and import stay lossless)."""
+    if kind in _TEXTS:
+        try:
+            data.decode("utf-8")
+        except UnicodeDecodeError:
+            return "is not UTF-8"
+    elif kind == fmt.WAIT:
+        _, _, timeout, waited, reached = fmt.WAIT_BODY.unpack(data)
+        if reached > 1 or not (math.isfinite(timeout) and math.isfinite(waited)):
+            return f"has reached {reached}, timeout {timeout}, waited {waited}: expected 0 or 1 and finite times"
+    return None
+
+
+def _header_problem(values) -> str | None:
+    """What makes a decoded header unusable (a file that is not the recorder's), or None."""
+    if not isinstance(values, dict):
+        return f"a JSON {type(values).__name__}, expected an object"
+    mem = values.get("mem_size")
+    if type(mem) is not int or not 0 < mem <= fmt.MAX_MEM_SIZE:
+        return f"mem_size {mem!r}: expected an integer 1..{fmt.MAX_MEM_SIZE}"
+    info = values.get("info")
+    if not (isinstance(info, list) and len(info) == INFO.dwords
+            and all(type(w) is int and 0 <= w <= 0xFFFFFFFF for w in info)):
+        return f"info {info!r}: expected a list of {INFO.dwords} 32-bit words"
+    for key in ("url", "revision"):
+        if not isinstance(values.get(key), str):
+            return f"{key} {values.get(key)!r}: expected a string"
+    return None
 
 
 def _payload_len(kind: int, flags: int, n: int) -> int | None:

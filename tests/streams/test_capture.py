@@ -137,6 +137,43 @@ def test_other_register_map_revision_is_refused(captured, tmp_path):
     assert StreamReader(p, any_revision=True).header["revision"] == "0123456789ab"
 
 
+@pytest.mark.parametrize("change, message", [
+    ({"mem_size": 1 << 40}, f"mem_size {1 << 40}: expected an integer 1..{fmt.MAX_MEM_SIZE}"),
+    ({"mem_size": "256"}, "mem_size '256': expected an integer"),
+    ({"info": [1, 2]}, "info \\[1, 2\\]: expected a list of 4 32-bit words"),
+    ({"url": None}, "url None: expected a string"),
+])
+def test_header_values_a_reader_relies_on_are_checked(captured, tmp_path, change, message):
+    """A header that declares 1 TiB of memory (found by the stream fuzzer: the shadow model
+    allocated it) or lacks what the tools read is refused, naming the value."""
+    data = _bytes(captured[0])
+    offsets = _chunk_offsets(data)
+    header = dict(StreamReader(captured[0]).header.values, **change)
+    p = tmp_path / "hdr.rcs"
+    p.write_bytes(data[:fmt.PREAMBLE.size] + fmt.chunk_bytes(0, json.dumps(header).encode(),
+                                                              fmt.compressor()) + data[offsets[1]:])
+    with pytest.raises(StreamError, match=f"chunk 0 \\(the header\\): {message}"):
+        StreamReader(p)
+
+
+@pytest.mark.parametrize("kind, payload, message", [
+    (fmt.LABEL, b"\xff\xfe", "label record at offset 0 is not UTF-8"),
+    (fmt.API_CALL, b"rcFinish\xff", "api_call record at offset 0 is not UTF-8"),
+    (fmt.WAIT, fmt.WAIT_BODY.pack(1, 1, 2.0, 0.5, 7), "wait record at offset 0 has reached 7"),
+    (fmt.WAIT, fmt.WAIT_BODY.pack(1, 1, float("nan"), 0.5, 1), "wait record at offset 0 has reached 1, timeout nan"),
+])
+def test_records_no_recorder_writes_are_corrupt(captured, tmp_path, kind, payload, message):
+    """Text that is not UTF-8 and waits that JSON Lines could not carry losslessly (found by the
+    stream fuzzer) are named as corrupt records, not raised from the tools that decode them."""
+    data = _bytes(captured[0])
+    offsets = _chunk_offsets(data)
+    record = fmt.RECORD.pack(kind, 0, 0, 0, 0x40, 1 if kind == fmt.WAIT else len(payload)) + payload
+    p = tmp_path / "rec.rcs"
+    p.write_bytes(data[:offsets[1]] + fmt.chunk_bytes(1, record, fmt.compressor()))
+    with pytest.raises(StreamError, match=f"chunk 1 at byte {offsets[1]} is corrupt \\(a {message}"):
+        list(StreamReader(p).records())
+
+
 def test_not_a_stream(tmp_path):
     p = tmp_path / "x.rcs"
     p.write_bytes(b"hello world, not a stream")
