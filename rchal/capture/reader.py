@@ -4,12 +4,12 @@
 the header (UTF-8 JSON holding what a reader relies on: ``mem_size`` 1..4 GiB, ``info`` as 4
 words, ``url`` and ``revision`` strings; a stream of another register-map revision is
 refused naming both), then ``records()`` yields ``Tx`` objects in stream order. A chunk whose
-checksum or length does not hold, or a record no recorder writes (a length past its chunk,
-text that is not UTF-8, a wait with a reached flag other than 0 / 1 or a time that is not
-finite), raises ``StreamError`` naming the chunk, so nothing downstream meets a value the
-format does not allow; a file that ends inside a chunk (a process killed while writing)
-reads up to its last complete chunk and ``stopped`` says where. A file is never read whole,
-and nothing is allocated from a size the file declares beyond those bounds.
+checksum or length does not hold, an empty chunk, or a record no recorder writes (a length
+past its chunk, text that is not UTF-8, a wait with a reached flag other than 0 / 1 or a
+time that is not finite), raises ``StreamError`` naming the chunk, so nothing downstream
+meets a value the format does not allow; a file that ends inside a chunk (a process killed
+while writing) reads up to its last complete chunk and ``stopped`` says where. A file is
+never read whole, and nothing is allocated from a size the file declares beyond those bounds.
 
 Frames: frame 0 starts with the stream; a frame ends at its FRAME_END marker and the reads
 that follow it (framebuffer read-back, counters); the next frame starts at the first write
@@ -166,6 +166,9 @@ class StreamReader:
                 if len(raw) != rlen:
                     raise StreamError(f"{self.path}: chunk {seq} at byte {offset} holds {len(raw)} "
                                       f"bytes, its head says {rlen}")
+                if not raw:
+                    raise StreamError(f"{self.path}: chunk {seq} at byte {offset} is corrupt (empty: "
+                                      f"a recorder ends no chunk without a record)")
                 self.chunks_read = seq + 1
                 yield Chunk(seq, offset, raw)
                 seq += 1

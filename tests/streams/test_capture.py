@@ -174,6 +174,17 @@ def test_records_no_recorder_writes_are_corrupt(captured, tmp_path, kind, payloa
         list(StreamReader(p).records())
 
 
+def test_an_empty_chunk_is_corrupt(captured, tmp_path):
+    """The recorder writes no empty chunk, and JSON Lines could not carry one (found by the
+    stream fuzzer: the export of such a file did not import)."""
+    data = _bytes(captured[0])
+    offsets = _chunk_offsets(data)
+    p = tmp_path / "empty.rcs"
+    p.write_bytes(data[:offsets[1]] + fmt.chunk_bytes(1, b"", fmt.compressor()))
+    with pytest.raises(StreamError, match=f"chunk 1 at byte {offsets[1]} is corrupt \\(empty"):
+        list(StreamReader(p).records())
+
+
 def test_not_a_stream(tmp_path):
     p = tmp_path / "x.rcs"
     p.write_bytes(b"hello world, not a stream")
