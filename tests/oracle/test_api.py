@@ -8,6 +8,8 @@ strides and interleaving, every index type, strips, fans and quads (split in two
 for ES, which has no quads): the world-space triangles rcapi hands to the driver, projected
 with rcapi's camera by a numpy rasteriser sampling pixel centres (not the device: this
 tests the API layer), cover the pixels Mesa rasterises at 400x240, IoU >= 0.999 per scene.
+The scenes come from scenes.py; test_device_coverage.py holds the device's own image of
+the same scenes to Mesa.
 
 If the oracle cannot start, these tests fail with the reason; they never skip.
 """
