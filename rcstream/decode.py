@@ -175,9 +175,12 @@ def _num(v) -> str:
 
 def _meaning(rec: Record, vals: dict, k: int) -> str:
     if rec is KD_NODE:
-        if int(vals["axis"][k]) == AXIS_LEAF:
+        axis = int(vals["axis"][k])
+        if axis == AXIS_LEAF:
             return f"  (leaf: {int(vals['number'][k])} primitives from list {int(vals['index'][k])})"
-        return (f"  (split {'xyz'[int(vals['axis'][k])]} at {f24_decode(int(vals['number'][k])):.6g}, "
+        if axis > AXIS_LEAF:
+            return f"  (axis {axis}: not a node, expected 0..{AXIS_LEAF})"
+        return (f"  (split {'xyz'[axis]} at {f24_decode(int(vals['number'][k])):.6g}, "
                 f"right child {int(vals['index'][k])})")
     return ""
 

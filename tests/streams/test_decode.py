@@ -121,3 +121,17 @@ def test_texture_writes_decode_as_tiles_and_texels_at_their_positions():
     assert len(tiles) == 7 + 2  # level 0 (4x2 tiles of 64 words) from tile 1 on, level 1's 2x1
     assert tiles[0].startswith("tile (1, 0) of level 0 (32x16)")
     assert tiles[-1].startswith("tile (1, 0) of level 1 (16x8)")
+
+
+def test_a_kd_node_with_an_axis_past_leaf_renders_as_not_a_node():
+    """The axis field has 3 bits and only 0..3 mean something; 4..7 once raised IndexError in
+    the record renderer (found by the stream fuzzer)."""
+    from rcstream.decode import Piece, piece_lines
+    from rcstream.shadow import Region
+    words = KD_NODE.pack(3, axis=np.array([0, 3, 5]), number=np.array([f24_encode(1.5), 2, 7]),
+                         index=np.array([4, 9, 1]))
+    region = Region("node", 0, 64, KD_NODE, "CONFIG.node")
+    lines = piece_lines(Piece(region, 0, words.view(np.uint8)))
+    assert lines[0].endswith("(split x at 1.5, right child 4)")
+    assert lines[1].endswith("(leaf: 2 primitives from list 9)")
+    assert lines[2].endswith("(axis 5: not a node, expected 0..3)")
