@@ -148,10 +148,15 @@ def check_extent(ctx, which: int, lo: int, hi: int) -> None:
 
 def gather(raw: np.ndarray, offset: int, stride: int, size: int, dtype: np.dtype,
            indices: np.ndarray) -> np.ndarray:
-    """(n, size) values of ``dtype`` for the vertices ``indices`` (bounds checked before)."""
-    esize = size * dtype.itemsize
-    pos = offset + indices.astype(np.int64)[:, None] * stride + np.arange(esize)
-    return np.ascontiguousarray(raw[pos]).view(dtype).reshape(len(indices), size)
+    """(n, size) values of ``dtype`` for the vertices ``indices`` (bounds checked before).
+
+    A strided view of ``raw`` holds one row per vertex up to the largest index (numpy checks
+    that it fits); taking the rows copies only the values, where a gather of byte positions
+    built an index array eight times the size of the data.
+    """
+    rows = np.ndarray((int(indices.max()) + 1, size), dtype=dtype, buffer=np.ascontiguousarray(raw),
+                      offset=offset, strides=(stride, dtype.itemsize))
+    return rows[indices]
 
 
 def to_float(values: np.ndarray, type_: int, normalized: bool) -> np.ndarray:
