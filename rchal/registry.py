@@ -26,7 +26,7 @@ from .transport import Transport
 
 _T = TypeVar("_T")
 
-__all__ = ["PRECISION", "SCHEME_GROUP", "URL_OPTIONS", "WRAPPER_GROUP", "Registry", "Scheme", "Wrapper",
+__all__ = ["COMPAT", "PRECISION", "SCHEME_GROUP", "URL_OPTIONS", "WRAPPER_GROUP", "Registry", "Scheme", "Wrapper",
            "default_registry"]
 
 SCHEME_GROUP = "rcsdk.transports"
@@ -41,8 +41,13 @@ PRECISION = Option(
     "precision", str, "the device's precision variant (docs/precision.md); the driver writes it to "
     "SIMX.variant, so it travels over any link, and `inproc://` builds its device with it; without it "
     "the device keeps its own (`f24` for the model)", choices=tuple(VARIANTS))
-URL_OPTIONS = (PRECISION,)
-"""Options every URL takes, whatever its scheme (kept on the transport as ``transport.precision``)."""
+COMPAT = Option(
+    "compat", str, "the API's convention profile (docs/api.md, `gl` or `vendor`, single switches as "
+    "`vendor,-lookat`): a host option, kept on the transport for the API; the device never sees it",
+    placeholder="gl|vendor[,+SWITCH|,-SWITCH...]", default="gl")
+URL_OPTIONS = (PRECISION, COMPAT)
+"""Options every URL takes, whatever its scheme (kept on the transport as ``transport.precision``
+and ``transport.compat``)."""
 
 
 @dataclass(frozen=True)

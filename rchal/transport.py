@@ -32,6 +32,9 @@ class Transport(ABC):
     url: str = ""
     precision: str | None = None
     """The precision variant the URL asked for (``?precision=``), None when it named none."""
+    compat: str | None = None
+    """The API convention profile the URL asked for (``?compat=``, checked by rcapi), None when
+    it named none; a host option that no scheme's opener receives."""
 
     @abstractmethod
     def read_regs(self, addr: int, count: int) -> np.ndarray:

@@ -3,7 +3,7 @@
 A URL is ``scheme://rest?name=value&...``. The scheme names a registered ``Scheme``
 (``rchal.registry``; README.md lists them, generated from the registry), which parses
 ``rest`` and opens the transport. Every option in the query must be declared by the scheme,
-by an option set it shares (the link client's), by every URL (``precision``) or by a
+by an option set it shares (the link client's), by every URL (``precision``, ``compat``) or by a
 registered wrapper; it is converted and range-checked before anything is opened. A
 malformed URL, an unknown scheme, an unknown option or a bad value is a ``UrlError`` (a
 ValueError) that names the offender and ends with the accepted forms.
@@ -14,7 +14,7 @@ import os
 from urllib.parse import parse_qsl, urlsplit
 
 from .options import UrlError
-from .registry import PRECISION, Registry, default_registry
+from .registry import COMPAT, PRECISION, Registry, default_registry
 from .transport import Transport
 
 DEFAULT_URL = "inproc://"
@@ -56,6 +56,7 @@ def open_transport(url: str | None = None, registry: Registry | None = None) -> 
             values[key] = accepted[key].parse(text)
         except UrlError as e:
             raise UrlError(f"device URL {url!r}: {e}; {registry.forms_text()}") from None
+    compat = values.pop(COMPAT.name, None)  # for the API above: no opener, no device sees it
     wrappers = [w for w in registry.wrappers() if w.option.name in values]
     wrapper_values = {w.option.name: values.pop(w.option.name) for w in wrappers}
     try:
@@ -70,4 +71,5 @@ def open_transport(url: str | None = None, registry: Registry | None = None) -> 
         raise
     precision = values.get(PRECISION.name)
     transport.precision = None if precision is None else str(precision)
+    transport.compat = None if compat is None else str(compat)
     return transport

@@ -42,6 +42,9 @@ class CaptureTransport(Transport):
     def __init__(self, inner: Transport, path: str | os.PathLike) -> None:
         self.inner = inner
         self.url = inner.url
+        # the URL's host options: Transport declares them on the class, so __getattr__ would
+        # never forward them
+        self.precision, self.compat = inner.precision, inner.compat
         self.path = Path(path)
         self._lock = threading.Lock()
         self._labels: dict[tuple[str, ...], int] = {(): 0}
