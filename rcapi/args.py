@@ -52,9 +52,15 @@ def int32(value: int) -> int:
     return (int(value) + 2 ** 31) % 2 ** 32 - 2 ** 31
 
 
-def fixed(value, what: str = "argument") -> float:
-    """An RCfixed argument (signed 16.16) as a float."""
-    return int32(enum(value, what)) / FIXED_ONE
+def uint32(value: int) -> int:
+    """The low 32 bits of an integer, unsigned (the vendor's reading of an RCfixed)."""
+    return int(value) & 0xFFFFFFFF
+
+
+def fixed(value, what: str = "argument", unsigned: bool = False) -> float:
+    """An RCfixed argument (signed 16.16) as a float; ``unsigned``: the bit pattern read
+    unsigned, as the vendor does (the ``fixed_unsigned`` switch)."""
+    return (uint32 if unsigned else int32)(enum(value, what)) / FIXED_ONE
 
 
 def ubyte(value, what: str = "argument") -> float:
@@ -72,11 +78,13 @@ def to_fixed(values) -> np.ndarray:
 _RAW = (bytes, bytearray)
 
 
-def values(params, n: int, kind: str, what: str = "params") -> np.ndarray:
+def values(params, n: int, kind: str, what: str = "params",
+           unsigned: bool = False) -> np.ndarray:
     """The first ``n`` values of a parameter array as float64.
 
-    ``kind`` is "f" (float), "x" (fixed) or "i" (integer). ``bytes`` / ``bytearray`` are the C
-    array's raw bytes (float32 / int32 little-endian); sequences, numpy arrays,
+    ``kind`` is "f" (float), "x" (fixed; ``unsigned`` as ``fixed`` says) or "i" (integer).
+    ``bytes`` / ``bytearray`` are the C array's raw bytes (float32 / int32 little-endian);
+    sequences, numpy arrays,
     ``array.array`` and typed memoryviews give their values. Fewer than ``n`` values is
     RC_INVALID_VALUE.
     """
@@ -103,7 +111,8 @@ def values(params, n: int, kind: str, what: str = "params") -> np.ndarray:
         raise invalid_value(f"{what} has {a.size} values; the parameter needs {n}")
     a = a[:n]
     if kind == "x":
-        return np.array([int32(v) for v in a.tolist()], dtype=np.float64) / FIXED_ONE
+        word = uint32 if unsigned else int32
+        return np.array([word(v) for v in a.tolist()], dtype=np.float64) / FIXED_ONE
     a = a.astype(np.float64)
     if kind == "f" and not finite(a):
         bad = a[~(np.abs(a) <= F32_MAX)][0]

@@ -11,6 +11,8 @@ end; ``check_extent`` makes that check from the sizes alone, before anything is 
 Conversions to float (DESIGN 5: RC_BYTE signed; FIXED signed 16.16; normals honour type):
 positions and texture coordinates take integer values as they are; normals and colours of
 integer types are normalised as GL does ((2c + 1) / (2^b - 1) signed, c / (2^b - 1) unsigned).
+The vendor's readings are switches of the profile (``read_as``, rcapi.compat); the bounds
+check counts the bytes the reading takes.
 """
 from __future__ import annotations
 
@@ -20,9 +22,10 @@ import numpy as np
 
 from . import args, typed
 from .buffers import raw_bytes
-from .constants import (RC_ARRAY_BUFFER, RC_COLOR_ARRAY, RC_FIXED, RC_FLOAT,
+from .constants import (RC_ARRAY_BUFFER, RC_BYTE, RC_COLOR_ARRAY, RC_FIXED, RC_FLOAT,
                         RC_MATRIX_INDEX_ARRAY_OES, RC_NORMAL_ARRAY, RC_POINT_SIZE_ARRAY_OES,
-                        RC_TEXTURE_COORD_ARRAY, RC_VERTEX_ARRAY, RC_WEIGHT_ARRAY_OES)
+                        RC_TEXTURE_COORD_ARRAY, RC_UNSIGNED_BYTE, RC_VERTEX_ARRAY,
+                        RC_WEIGHT_ARRAY_OES)
 from .accepted import Enums
 from .entry import api
 from .errors import invalid_operation, invalid_value
@@ -58,6 +61,8 @@ KINDS = {
     RC_WEIGHT_ARRAY_OES: ArrayKind("weight", tuple(range(1, 129)), _types("weight", "RC_FIXED RC_FLOAT"),
                                    False, 0, True),
 }
+VENDOR_SIZES = {RC_VERTEX_ARRAY: 3, RC_TEXTURE_COORD_ARRAY: 2}
+"""The one size each of these arrays takes under the ``array_sizes`` switch (the vendor's)."""
 CLIENT_STATES = Enums.of("client array", """RC_VERTEX_ARRAY RC_NORMAL_ARRAY RC_TEXTURE_COORD_ARRAY
     RC_COLOR_ARRAY RC_MATRIX_INDEX_ARRAY_OES RC_WEIGHT_ARRAY_OES RC_POINT_SIZE_ARRAY_OES""",
                          doc="RC_POINT_SIZE_ARRAY_OES is accepted and has no effect")
@@ -139,11 +144,27 @@ def check_bounds(nbytes: int, offset: int, stride: int, esize: int, lo: int, hi:
     return need
 
 
+def read_as(ctx, which: int) -> tuple[np.dtype, int]:
+    """(C type, values per vertex) a draw reads the array's memory as: its type and size,
+    or the vendor's reading under the profile's switches (rcapi.compat): ``normals_float``
+    (3 float32 whatever the type), ``weights_float`` (RC_FIXED weights as float32),
+    ``byte_unsigned`` (RC_BYTE positions and texture coordinates as uint8)."""
+    a, has = ctx.arrays[which], ctx.compat.has
+    if which == RC_NORMAL_ARRAY and has("normals_float"):
+        return DTYPES[RC_FLOAT], 3
+    if which == RC_WEIGHT_ARRAY_OES and a.type == RC_FIXED and has("weights_float"):
+        return DTYPES[RC_FLOAT], a.size
+    if which in (RC_VERTEX_ARRAY, RC_TEXTURE_COORD_ARRAY) and a.type == RC_BYTE and has("byte_unsigned"):
+        return DTYPES[RC_UNSIGNED_BYTE], a.size
+    return DTYPES[a.type], a.size
+
+
 def check_extent(ctx, which: int, lo: int, hi: int) -> None:
     """The bounds check of a read of vertices ``lo..hi`` from the sizes alone (O(1))."""
     a = ctx.arrays[which]
     nbytes, offset, stride = a.layout(ctx)
-    check_bounds(nbytes, offset, stride, a.size * DTYPES[a.type].itemsize, lo, hi, a.kind.name)
+    dtype, size = read_as(ctx, which)
+    check_bounds(nbytes, offset, stride, size * dtype.itemsize, lo, hi, a.kind.name)
 
 
 def gather(raw: np.ndarray, offset: int, stride: int, size: int, dtype: np.dtype,
@@ -174,16 +195,22 @@ def to_float(values: np.ndarray, type_: int, normalized: bool) -> np.ndarray:
 def read(ctx, which: int, indices: np.ndarray) -> np.ndarray:
     """Float64 (n, size) values of an array for ``indices``."""
     a = ctx.arrays[which]
-    dtype = DTYPES[a.type]
+    dtype, size = read_as(ctx, which)
     if len(indices) == 0:
-        vals = np.zeros((0, a.size), dtype=dtype)
+        vals = np.zeros((0, size), dtype=dtype)
     else:
         nbytes, offset, stride = a.layout(ctx)
-        need = check_bounds(nbytes, offset, stride, a.size * dtype.itemsize, int(indices.min()),
+        need = check_bounds(nbytes, offset, stride, size * dtype.itemsize, int(indices.min()),
                             int(indices.max()), a.kind.name)
-        vals = gather(a.source(ctx, need), offset, stride, a.size, dtype, indices)
+        vals = gather(a.source(ctx, need), offset, stride, size, dtype, indices)
     if which == RC_MATRIX_INDEX_ARRAY_OES:
         return vals.astype(np.int64)
+    if dtype.kind == "f":
+        return vals.astype(np.float64)
+    if a.type == RC_FIXED and which == RC_TEXTURE_COORD_ARRAY and ctx.compat.has("fixed_texcoords"):
+        return vals.astype(np.float64)  # the vendor forgot the 2^-16
+    if a.type == RC_FIXED and which == RC_VERTEX_ARRAY and ctx.compat.has("fixed_unsigned"):
+        return (vals.astype(np.int64) & 0xFFFFFFFF) / args.FIXED_ONE
     return to_float(vals, a.type, a.kind.normalized)
 
 
@@ -218,6 +245,10 @@ def set_pointer(ctx, which: int, size, type_, stride, pointer) -> None:
         raise invalid_operation(f"{kind.name} pointer while the matrix palette is disabled")
     size, type_, stride = args.integer(size, "size"), args.enum(type_, "type"), args.integer(stride, "stride")
     kind.types.check(type_)
+    vendor_size = VENDOR_SIZES.get(which) if ctx.compat.has("array_sizes") else None
+    if vendor_size is not None and size != vendor_size:
+        raise invalid_value(f"{kind.name} array size {size}: expected {vendor_size} (the vendor's "
+                            "only size, switch array_sizes)")
     if size not in kind.sizes:
         raise invalid_value(f"{kind.name} array size {size}: expected one of {kind.sizes[0]}.."
                             f"{kind.sizes[-1]}" if len(kind.sizes) > 1 else

@@ -109,7 +109,10 @@ def rcBindBuffer(ctx, target, buffer) -> None:
         raise invalid_value(f"buffer name {buffer}")
     if buffer not in ctx.buffers.objects:
         ctx.buffers.objects[buffer] = BufferObject()
+    previous = ctx.buffers.bound[target]
     ctx.buffers.bound[target] = buffer
+    if buffer == 0 and previous and ctx.compat.has("buffer_pointer_reset"):
+        ctx.arrays.forget_buffer(previous)  # the vendor: unbinding resets the arrays sourced from it
 
 
 @api(accepts={"target": TARGETS, "usage": USAGES})
@@ -119,6 +122,8 @@ def rcBufferData(ctx, target, size, data, usage) -> None:
     usage = USAGES.check(args.enum(usage, "usage"))
     if size <= 0:
         raise invalid_value(f"buffer size {size}")
+    if data is None and ctx.compat.has("buffer_null_data"):
+        raise invalid_value("data is NULL (the vendor refuses it: switch buffer_null_data)")
     raw = None if data is None else raw_bytes(data, "data")
     if raw is not None and raw.size < size:
         raise invalid_value(f"data holds {raw.size} bytes, size is {size}")
@@ -132,6 +137,8 @@ def rcBufferData(ctx, target, size, data, usage) -> None:
     except MemoryError:
         raise RCError(RC_OUT_OF_MEMORY, f"no host memory for a buffer of {size} bytes") from None
     obj.store, obj.usage = store, usage
+    if ctx.compat.has("buffer_pointer_reset"):
+        ctx.arrays.forget_buffer(ctx.buffers.bound[target])  # the vendor: new data resets its arrays
 
 
 @api(accepts={"target": TARGETS})

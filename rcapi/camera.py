@@ -3,7 +3,8 @@
 There is no projection matrix in the ray tracer: ``rcuLookAt`` gives the eye and basis and
 ``rcuPerspective`` / ``rcFrustum*`` give the image-plane distance (near) and the pixel size,
 computed from the viewport at the time of the call, as the vendor does. At render time
-the image plane spans ``pixel_size * viewport size``; rays pass through pixel centres.
+the image plane spans ``pixel_size * viewport size``; rays pass through pixel centres (the
+corners under the ``pixel_corners`` switch, rcapi.compat).
 
 The viewport's width and height are the rendered resolution (1..2048 each; the driver pads
 to the hardware's multiple of 8 and crops). x and y are stored and returned, not used.
@@ -17,6 +18,7 @@ import numpy as np
 from rcddk.scene import Camera
 
 from . import args
+from .compat import GL, Profile
 from .entry import api
 from .errors import invalid_value
 
@@ -40,10 +42,13 @@ class CameraState:
         self.pixel_size = (xmax / max(w, 1), ymax / max(h, 1))
         self.near = near
 
-    def driver_camera(self) -> Camera:
+    def driver_camera(self, compat: Profile = GL) -> Camera:
+        """The driver's camera; the switches ``pixel_corners`` and ``lookat`` are applied by
+        the driver kit's encoder (``Camera.through_corners``, ``Camera.up_as_given``)."""
         w, h = self.viewport[2], self.viewport[3]
         return Camera(self.eye, self.center, self.up, self.near,
-                      self.pixel_size[0] * w, self.pixel_size[1] * h)
+                      self.pixel_size[0] * w, self.pixel_size[1] * h,
+                      through_corners=compat.has("pixel_corners"), up_as_given=compat.has("lookat"))
 
 
 @api
@@ -77,7 +82,8 @@ def rcFrustum(ctx, left, right, bottom, top, zNear, zFar) -> None:
 
 @api
 def rcFrustumx(ctx, left, right, bottom, top, zNear, zFar) -> None:
-    _frustum(ctx, *(args.fixed(v) for v in (left, right, bottom, top, zNear, zFar)))
+    unsigned = ctx.compat.has("fixed_unsigned")
+    _frustum(ctx, *(args.fixed(v, unsigned=unsigned) for v in (left, right, bottom, top, zNear, zFar)))
 
 
 @api

@@ -218,6 +218,9 @@ RC_PRECISION_SIMX = 0x1F10
 # This project's rcMinDistance (docs/api.md): the minimum hit distance, a pname of
 # rcGetFloatv / rcGetFixedv; 0x1F20 lies outside every range the vendor's constants use
 RC_MIN_DISTANCE = 0x1F20
+# This project's convention profiles (docs/api.md): rcGetString names the profile in force
+# ("gl", "vendor", or one with single switches, "vendor,-lookat"), on every device
+RC_COMPAT_PROFILE = 0x1F30
 
 # Texture units
 RC_TEXTURE0 = 0x84C0

@@ -16,6 +16,10 @@ records the frame (``last_frame``) but renders nothing (for tests of the geometr
 the argument, else the URL's ``?precision=``, else ``RC_PRECISION``, else the device's own
 (f24 by default); ``set_precision`` switches it later without a new scene upload, and
 ``rcGetString(RC_PRECISION_SIMX)`` names the active one.
+``compat`` picks the convention profile (``rcapi.compat``, docs/api.md): ``"gl"`` (the
+default), ``"vendor"``, or single switches (``"vendor,-lookat"``, ``"gl,+pixel_corners"``):
+the argument, else the URL's ``?compat=``, else ``RC_COMPAT``, else ``gl``; ``ctx.compat``
+holds it and ``rcGetString(RC_COMPAT_PROFILE)`` names it.
 ``error_checking=True`` (default: on when ``RC_ERROR_CHECKING`` is 1) raises every API
 error as ``rcapi.RCError`` at the failing call instead of recording it for rcGetError.
 """
@@ -31,6 +35,7 @@ from rchal.spec.registers import VARIANTS
 from rcddk.driver import Driver
 
 from .arrays import ArrayState
+from . import compat as _compat
 from .buffers import BufferState
 from .camera import MAX_VIEWPORT, CameraState
 from .entry import REGISTRY, make_current, peek_current
@@ -39,7 +44,7 @@ from .frame import DeviceSync, FrameRecord, FrameState
 from .lights import LightTable
 from .materials import MaterialTable
 from .matrices import MatrixState
-from .options import OptionState
+from .options import VENDOR_DEPTH_BOUNCE, OptionState
 from .textures import TextureState
 
 PRECISION_ENV = "RC_PRECISION"
@@ -58,13 +63,15 @@ def _error_checking(asked: bool | None) -> bool:
 class Context:
     def __init__(self, width: int = 800, height: int = 480, device: str | None = None,
                  render: bool = True, precision: str | None = None,
-                 error_checking: bool | None = None) -> None:
+                 error_checking: bool | None = None, compat: str | None = None) -> None:
         if not (isinstance(width, int) and isinstance(height, int)):
             raise TypeError(f"context size must be integers, not {width!r} x {height!r}")
         if not (1 <= width <= MAX_VIEWPORT and 1 <= height <= MAX_VIEWPORT):
             raise ValueError(f"context size {width}x{height}: 1..{MAX_VIEWPORT} each")
         if precision is not None and precision not in VARIANTS:
             raise ValueError(f"precision {precision!r}: expected one of {', '.join(VARIANTS)}")
+        if compat is not None:
+            _compat.parse(compat)  # a bad argument fails before a device is opened
         self.width, self.height = width, height
         self.closed = False
         self.error_checking = _error_checking(error_checking)
@@ -79,6 +86,7 @@ class Context:
         self.options = OptionState()
         self.frame = FrameState()
         self.driver = None
+        self.compat: _compat.Profile = _compat.GL
         self._precision = precision or os.environ.get(PRECISION_ENV) or None
         if render:
             hal = open_hal(device)
@@ -88,10 +96,15 @@ class Context:
                 hal.close()
                 raise ValueError(f"{PRECISION_ENV}={wanted!r}: expected one of {', '.join(VARIANTS)}")
             try:
+                self.compat = _compat.choose(compat, getattr(hal.transport, "compat", None))
                 self.driver = Driver(hal, width, height, precision=wanted)
             except ValueError:
                 hal.close()
                 raise
+        else:
+            self.compat = _compat.choose(compat, None)
+        if self.compat.has("depth_bounce"):
+            self.options.depth_bounce = VENDOR_DEPTH_BOUNCE
         self.sync = DeviceSync(self.driver)
         self.framebuffer: np.ndarray | None = None
         self.last_frame: FrameRecord | None = None

@@ -6,13 +6,15 @@ Per draw: the vertex indices of the mode's triangles are read from the enabled a
 palette, through the weighted palette matrices, as in GL), normals through the inverse
 transpose, texture coordinates through the texture matrix. Each triangle latches the
 current material, the RC_USE_* primitive flags and its texture LOD base. No normal array:
-flat normals from the positions (v1 - v0) x (v2 - v0).
+flat normals from the positions (v1 - v0) x (v2 - v0). The vendor's ways are switches of
+the profile (rcapi.compat): palette, singular_modelview, texture_matrix, flat_normal_y,
+element_offset_zero.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from rcddk.scene import TriangleSet
+from rcddk.scene import TriangleSet, face_normals
 
 from . import args, arrays, assembly, typed
 from .constants import (RC_BYTE, RC_COLOR_ARRAY, RC_ELEMENT_ARRAY_BUFFER, RC_INT,
@@ -66,8 +68,20 @@ def _skin(ctx, ids: np.ndarray):
     w = np.where(valid, w, 0.0)
     idx = np.where(valid, idx, 0)
     pal = np.stack(ms.palette)
+    blended = np.einsum("uk,ukij->uij", w, pal[idx])
+    if ctx.compat.has("palette"):  # the vendor: the blend after the modelview, its normal matrix
+        mv = ms.modelview
+        if _invertible(mv):
+            return blended @ mv, np.stack([normal_matrix(p) @ normal_matrix(mv) for p in blended])
+        return blended, np.stack([normal_matrix(p) for p in blended])
     nrm = np.stack([normal_matrix(p) for p in ms.palette])
-    return np.einsum("uk,ukij->uij", w, pal[idx]), np.einsum("uk,ukij->uij", w, nrm[idx])
+    return blended, np.einsum("uk,ukij->uij", w, nrm[idx])
+
+
+def _invertible(m: np.ndarray) -> bool:
+    """The modelview has an inverse (the vendor's test before it transforms anything)."""
+    det = np.linalg.det(m)
+    return bool(det != 0 and np.isfinite(det))
 
 
 def _tangent_frame(v: np.ndarray, uv: np.ndarray) -> np.ndarray:
@@ -140,6 +154,8 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
     skin = _skin(ctx, ids)
     if skin is None:
         mv = ctx.matrices.modelview
+        if ctx.compat.has("singular_modelview") and not _invertible(mv):
+            mv = np.eye(4)  # the vendor uses positions and normals untransformed
         world = _project(pos @ mv.T)
         if nrm is not None:
             nrm = nrm @ normal_matrix(mv).T
@@ -154,15 +170,22 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
     tm = ctx.matrices.texture
     if tc is None:
         tc = np.tile([0.0, 0.0, 0.0, 1.0], (len(ids), 1))
-    st = tc @ tm.T
-    q = st[:, 3:4]
-    uv = np.where(q != 0, st[:, :2] / np.where(q == 0, 1, q), st[:, :2])
+    if ctx.compat.has("texture_matrix"):  # the vendor: the 2x2 part, t from the updated s
+        s_ = tc[:, 0] * tm[0, 0] + tc[:, 1] * tm[0, 1]
+        uv = np.stack([s_, s_ * tm[1, 0] + tc[:, 1] * tm[1, 1]], axis=1)
+    else:
+        st = tc @ tm.T
+        q = st[:, 3:4]
+        uv = np.where(q != 0, st[:, :2] / np.where(q == 0, 1, q), st[:, :2])
     if not args.finite(uv):
         raise _not_finite("texture coordinates")
     v = world[inv]
     uvt = uv[inv]
     m = ctx.materials.cur
     normals = None if nrm is None else nrm[inv]
+    if normals is None and ctx.compat.has("flat_normal_y"):  # the vendor's sign slip
+        flat = face_normals(v) * np.array([1.0, -1.0, 1.0], np.float32)
+        normals = np.repeat(flat[:, None, :], 3, axis=1)
     if m.slots[NORMAL_SLOT].enabled:
         normals = _tangent_frame(v, uvt)
         if not args.finite(normals):
@@ -215,6 +238,9 @@ def rcDrawElements(ctx, mode, count, type, indices) -> None:
         if not isinstance(offset, (int, np.integer)) or isinstance(offset, bool):
             raise TypeError("indices: with an RC_ELEMENT_ARRAY_BUFFER bound, indices is a byte "
                             f"offset (int), not {offset.__class__.__name__}")
+        if offset == 0 and ctx.compat.has("element_offset_zero"):
+            raise invalid_operation("indices is NULL: offset 0 into the element buffer (the vendor "
+                                    "reads it as NULL: switch element_offset_zero)")
         raw, offset = np.frombuffer(store, dtype=np.uint8), int(offset)
     else:
         if indices is None:

@@ -49,9 +49,17 @@ class FrameState:
         self.pending: list[TriangleSet] = []
         self.dynamic: list[TriangleSet] = []
         self.in_static = False
+        self.drawn = False       # triangles were drawn since the last rcFinish
+        self.must_finish = True  # the vendor's m_bMustDoFinish: set at creation and by a swap
 
     def add(self, tris: TriangleSet) -> None:
         (self.pending if self.in_static else self.dynamic).append(tris)
+        self.drawn = True
+
+    def swapped(self) -> None:
+        """What eglSwapBuffers after rcFinish does to the vendor's next rcFinish: it renders
+        (the framework calls this after each frame's rcFinish)."""
+        self.must_finish = True
 
     def dynamic_set(self) -> TriangleSet:
         return TriangleSet.concat(self.dynamic)
@@ -111,9 +119,11 @@ class DeviceSync:
             up = self._upload(slot.texture)
             enable = slot.enabled and slot.texture is not None and slot.texture.has_image
             words.append(texture_word(up if enable else None, enable=enable, **_wrap_bits(slot)))
-        return Material(tuple(m.ambient), tuple(m.diffuse), tuple(m.specular), m.specular_level,
-                        m.shininess, m.reflection, m.transmittance, m.refraction_index,
-                        words[DIFFUSE_SLOT], words[NORMAL_SLOT])
+        stale = m.register_diffuse is not None  # the vendor's AMBIENT_AND_DIFFUSE (rcapi.compat)
+        return Material(tuple(m.ambient), tuple(m.register_diffuse if stale else m.diffuse),
+                        tuple(m.specular), m.specular_level, m.shininess, m.reflection,
+                        m.transmittance, m.refraction_index, words[DIFFUSE_SLOT], words[NORMAL_SLOT],
+                        transmit_diffuse=tuple(m.diffuse) if stale else None)
 
     def sync_materials(self, table) -> dict[int, Material]:
         out = {name: self.material(m) for name, m in table.objects.items()}
@@ -154,7 +164,8 @@ def driver_errors(what: str):
 
 def _render(ctx, dyn: TriangleSet) -> FrameRecord:
     w, h = ctx.camera.viewport[2], ctx.camera.viewport[3]
-    rec = FrameRecord(ctx.frame.static, dyn, ctx.camera.driver_camera(), ctx.lights.driver_lights(),
+    rec = FrameRecord(ctx.frame.static, dyn, ctx.camera.driver_camera(ctx.compat),
+                      ctx.lights.driver_lights(ctx.compat),
                       ctx.sync.sync_materials(ctx.materials), _options(ctx), w, h)
     ctx.last_frame = rec
     d = ctx.driver
@@ -171,10 +182,16 @@ def _render(ctx, dyn: TriangleSet) -> FrameRecord:
     return rec
 
 
-def finish(ctx) -> FrameRecord:
+def finish(ctx) -> FrameRecord | None:
+    """Render the frame; None when the ``finish_skip`` switch skips it (the vendor renders
+    only when triangles were drawn since the last rcFinish, or a swap came between: the
+    skipped call changes nothing, the last image stays)."""
     fr = ctx.frame
     if fr.in_static:
         raise RCError(RC_INVALID_OPERATION, "rcFinish between rcStaticSceneBegin and rcStaticSceneEnd")
+    if not (fr.drawn or fr.must_finish) and ctx.compat.has("finish_skip"):
+        return None
+    fr.drawn = fr.must_finish = False
     ctx.framebuffer = None
     try:
         with driver_errors("rcFinish"):

@@ -20,8 +20,10 @@ three hooks; the framework owns the context and the frame loop::
     if __name__ == "__main__":
         Tutorial.main()                       # command line: --frames --size --out --device --window
 
-As the vendor framework does, every ``on_draw`` that returns True is followed by
-``rcFinish()`` (the vendor calls rcFinish and eglSwapBuffers after OnDraw). The framework
+As the vendor framework does, the framework calls ``rcDepthBounce(10)`` before
+``on_initialize``, and every ``on_draw`` that returns True is followed by ``rcFinish()``
+(the vendor calls rcFinish and eglSwapBuffers after OnDraw; the swap's effect on the next
+rcFinish is kept, so the ``finish_skip`` switch renders every frame here too). The framework
 then reads the frame back (``rcReadPixels``), records its times and triangle count
 (``FrameLog``), and writes ``<out>/<name>_<frame>.png`` (Pillow) or shows it in a window.
 
@@ -63,6 +65,9 @@ from .errors import ERROR_NAMES
 from .frame import FrameRecord
 
 TEST_MODE_FRAMES = 3
+FRAMEWORK_DEPTH_BOUNCE = 10
+"""The vendor's framework calls rcDepthBounce(10) before OnInitialize (API.md 0.5): the
+depth bounce its programs see whatever the profile's initial value (switch depth_bounce)."""
 
 
 class RCFrameworkError(RuntimeError):
@@ -283,6 +288,7 @@ class RCFramework:
         try:
             with ctx:
                 assert ctx.driver is not None  # a Context made with render=True has one
+                ctx.rcDepthBounce(FRAMEWORK_DEPTH_BOUNCE)  # as the vendor's framework does
                 t0 = time.perf_counter()
                 uploads = ctx.driver.static_uploads
                 ok = self.on_initialize()
@@ -326,6 +332,7 @@ class RCFramework:
             return None
         t1 = time.perf_counter()
         ctx.rcFinish()
+        ctx.frame.swapped()  # the vendor's eglSwapBuffers after rcFinish
         t2 = time.perf_counter()
         # rcFinish recorded the frame unless it failed before (an open static scene in the
         # first frame, error checking off): then, as before, rec is None and len(rec.static)

@@ -6,7 +6,8 @@ positions as GL does (M @ (x, y, z, w): no translation for w = 0), spot directio
 3x3 part (the vendor adds the translation, a bug). The light type follows the vendor's
 rule: w = 0 -> directional (shining from (x, y, z), as in GL, DESIGN 5), else a non-zero
 spot direction with an outer cone other than 180 -> spot, else point. Cones are half-angles
-in degrees, [0, 90] or 180 (none).
+in degrees, [0, 90] or 180 (none). The vendor's ways are the switches light_position,
+spot_direction, light_default_point and directional (rcapi.compat).
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ from .constants import (RC_AMBIENT, RC_ATTENUATION_RANGE, RC_CONSTANT_ATTENUATIO
                         RC_SPOT_EXPONENT, RC_SPOT_INNER_CONE, RC_SPOT_OUTER_CONE,
                         RC_START_ATTENUATION)
 from .accepted import NON_NEGATIVE, Enums, Rule
+from .compat import GL, Profile
 from .entry import api
 from .errors import constant_name, invalid_value
 
@@ -58,23 +60,29 @@ class LightState:
     start: float = 0.0
     end: float = 0.0
     weights: tuple = (1.0, 0.0, 0.0)
+    touched: bool = False  # a parameter was set (the vendor derives the type from then on)
 
-    @property
-    def type(self) -> int:
+    def kind(self, compat: Profile = GL) -> int:
+        """The light type by the vendor's rule; a light never set is a point light under the
+        ``light_default_point`` switch, as in the vendor's code."""
+        if not self.touched and compat.has("light_default_point"):
+            return POINT
         if self.position[3] == 0:
             return DIRECTIONAL
         if any(self.direction) and self.outer_cone != 180.0:
             return SPOT
         return POINT
 
-    def driver_light(self) -> Light:
+    def driver_light(self, compat: Profile = GL) -> Light:
         w = self.weights
         atten = None if (w[0] in (0.0, 1.0) and w[1] == 0 and w[2] == 0) else tuple(w)
         p = self.position
-        pos = p[:3] if p[3] in (0.0, 1.0) else tuple(c / p[3] for c in p[:3])
-        return Light(self.type, tuple(pos), tuple(self.direction), tuple(self.ambient[:3]),
+        divide = p[3] not in (0.0, 1.0) and not compat.has("light_position")
+        pos = tuple(c / p[3] for c in p[:3]) if divide else p[:3]
+        return Light(self.kind(compat), tuple(pos), tuple(self.direction), tuple(self.ambient[:3]),
                      tuple(self.diffuse[:3]), tuple(self.specular[:3]), self.inner_cone,
-                     self.outer_cone, self.exponent, atten, self.start, self.end)
+                     self.outer_cone, self.exponent, atten, self.start, self.end,
+                     direction_as_given=compat.has("directional"))
 
 
 class LightTable:
@@ -89,11 +97,11 @@ class LightTable:
         elif not on and i in self.enabled_order:
             self.enabled_order.remove(i)
 
-    def driver_lights(self) -> list[Light]:
+    def driver_lights(self, compat: Profile = GL) -> list[Light]:
         """The lights the device sees; [] means the driver's default light (API.md 7)."""
         if not self.lighting:
             return []
-        return [self.lights[i].driver_light() for i in self.enabled_order]
+        return [self.lights[i].driver_light(compat) for i in self.enabled_order]
 
 
 def light_index(light) -> int:
@@ -119,6 +127,7 @@ def _set_scalar(s: LightState, pname: int, v: float) -> None:
         w = list(s.weights)
         w[(RC_CONSTANT_ATTENUATION, RC_LINEAR_ATTENUATION, RC_QUADRATIC_ATTENUATION).index(pname)] = v
         s.weights = tuple(w)
+    s.touched = True
 
 
 def _lightf(ctx, light, pname, v: float) -> None:
@@ -137,28 +146,33 @@ def rcLightf(ctx, light, pname, param) -> None:
 
 @api(accepts={"light": LIGHTS, "pname": SCALAR_PARAMETERS})
 def rcLightx(ctx, light, pname, param) -> None:
-    _lightf(ctx, light, pname, args.fixed(param, "param"))
+    _lightf(ctx, light, pname, args.fixed(param, "param", unsigned=ctx.compat.has("fixed_unsigned")))
 
 
 def _lightv(ctx, light, pname, params, kind: str) -> None:
     pname = args.enum(pname, "pname")
+    unsigned = ctx.compat.has("fixed_unsigned")
     if pname in SCALARS:
-        value = float(args.values(params, 1, kind)[0])
+        value = float(args.values(params, 1, kind, unsigned=unsigned)[0])
         _check_scalar(pname, value)
         i = light_index(light)
         _set_scalar(ctx.lights.lights[i], pname, value)
         return
     i = light_index(light)
     LIGHT_PARAMETERS.check(pname)
-    v = args.values(params, VECTOR_MIN[pname], kind)
+    v = args.values(params, VECTOR_MIN[pname], kind, unsigned=unsigned)
     s = ctx.lights.lights[i]
     mv = ctx.matrices.modelview
     if pname in (RC_AMBIENT, RC_DIFFUSE, RC_SPECULAR):
-        full = args.values(params, 4, kind) if _count(params) >= 4 else np.append(v, 1.0)
+        full = args.values(params, 4, kind, unsigned=unsigned) if _count(params) >= 4 else np.append(v, 1.0)
         setattr(s, {RC_AMBIENT: "ambient", RC_DIFFUSE: "diffuse", RC_SPECULAR: "specular"}[pname],
                 tuple(float(c) for c in full))
     elif pname in (RC_POSITION, RC_SPOT_DIRECTION):
-        world = mv @ v if pname == RC_POSITION else mv[:3, :3] @ v
+        as_point = ctx.compat.has("light_position" if pname == RC_POSITION else "spot_direction")
+        if as_point:  # the vendor: xyz as a point (translation added), a position's w copied
+            world = np.append((mv @ np.append(v[:3], 1.0))[:3], v[3:])
+        else:
+            world = mv @ v if pname == RC_POSITION else mv[:3, :3] @ v
         if not args.finite(world):
             raise invalid_value(f"light {'position' if pname == RC_POSITION else 'direction'} "
                                 f"{tuple(v.tolist())} is not finite after the modelview")
@@ -170,6 +184,7 @@ def _lightv(ctx, light, pname, params, kind: str) -> None:
         for c in v[:2].tolist():
             NON_NEGATIVE.check(c, "RC_ATTENUATION_RANGE value")
         s.start, s.end = float(v[0]), float(v[1])
+    s.touched = True
 
 
 def _count(params) -> int:

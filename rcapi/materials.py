@@ -79,6 +79,9 @@ class MaterialState(_Stamped):
     transmittance: float = 0.0
     refraction_index: float = 1.0
     slots: list = field(default_factory=lambda: [TextureSlot(), TextureSlot()])
+    register_diffuse: tuple | None = None
+    """The diffuse register when it differs from the API's copy ``diffuse`` (the vendor's
+    RC_AMBIENT_AND_DIFFUSE, switch ambient_and_diffuse); None: the same."""
 
     @property
     def origin(self) -> str:
@@ -86,8 +89,10 @@ class MaterialState(_Stamped):
         return max((self._stamp, *(s._stamp for s in self.slots)))[1]
 
     def copy(self) -> "MaterialState":
+        """A new material from this one's API state (the registers follow the copy)."""
         m = copy.copy(self)
         m.slots = [copy.copy(s) for s in self.slots]
+        object.__setattr__(m, "register_diffuse", None)  # keeps the copied change stamp
         return m
 
 
@@ -169,21 +174,27 @@ def rcMaterialf(ctx, face, pname, param) -> None:
 
 @api(accepts={"face": FACES, "pname": SCALAR_PARAMETERS})
 def rcMaterialx(ctx, face, pname, param) -> None:
-    _materialf(ctx, face, pname, args.fixed(param, "param"))
+    _materialf(ctx, face, pname, args.fixed(param, "param", unsigned=ctx.compat.has("fixed_unsigned")))
 
 
 def _materialv(ctx, face, pname, params, kind: str) -> None:
     _face(face)
     pname = MATERIAL_PARAMETERS.check(args.enum(pname, "pname"))
     m = ctx.materials.cur
+    unsigned = ctx.compat.has("fixed_unsigned")
     if pname in COLOR_PNAMES:
-        rgb = tuple(float(v) for v in args.values(params, 3, kind))
+        rgb = tuple(float(v) for v in args.values(params, 3, kind, unsigned=unsigned))
+        if pname == RC_AMBIENT_AND_DIFFUSE and rgb != m.ambient and ctx.compat.has("ambient_and_diffuse"):
+            m.ambient, m.register_diffuse = rgb, rgb  # the vendor's short-circuit: its copy stays
+            return
         for attr in COLOR_PNAMES[pname]:
             setattr(m, attr, rgb)
+        if "diffuse" in COLOR_PNAMES[pname]:
+            m.register_diffuse = None
     elif pname == RC_EMISSION:
-        args.values(params, 3, kind)  # accepted and ignored
+        args.values(params, 3, kind, unsigned=unsigned)  # accepted and ignored
     else:
-        _set_scalar(m, pname, float(args.values(params, 1, kind)[0]))
+        _set_scalar(m, pname, float(args.values(params, 1, kind, unsigned=unsigned)[0]))
 
 
 @api(accepts={"face": FACES, "pname": MATERIAL_PARAMETERS})
@@ -208,10 +219,17 @@ def material_values(ctx, face, pname) -> tuple[np.ndarray, bool]:
     return np.array([getattr(m, SCALAR_PNAMES[pname])]), False
 
 
+def _writes_nothing(ctx, pname) -> bool:
+    """rcGetMaterial*(RC_EMISSION) under the ``emission_query`` switch: the vendor writes nothing."""
+    return pname == RC_EMISSION and ctx.compat.has("emission_query")
+
+
 @api(on_error=lambda face, pname, params=None: params,
      accepts={"face": QUERY_FACES, "pname": QUERY_PARAMETERS})
 def rcGetMaterialfv(ctx, face, pname, params=None):
     v, _ = material_values(ctx, face, pname)
+    if _writes_nothing(ctx, pname):
+        return np.zeros(4, np.float32) if params is None else params
     return args.out(params, v.astype(np.float32))
 
 
@@ -219,6 +237,8 @@ def rcGetMaterialfv(ctx, face, pname, params=None):
      accepts={"face": QUERY_FACES, "pname": QUERY_PARAMETERS})
 def rcGetMaterialxv(ctx, face, pname, params=None):
     v, _ = material_values(ctx, face, pname)
+    if _writes_nothing(ctx, pname):
+        return np.zeros(4, np.int32) if params is None else params
     return args.out(params, args.to_fixed(v))
 
 
@@ -228,6 +248,7 @@ def _color(ctx, rgba) -> None:
     m = mt.cur
     m.ambient = m.diffuse = tuple(mt.color[:3])
     m.specular = (0.0, 0.0, 0.0)
+    m.register_diffuse = None
 
 
 @api
@@ -237,7 +258,7 @@ def rcColor4f(ctx, red, green, blue, alpha) -> None:
 
 @api
 def rcColor4x(ctx, red, green, blue, alpha) -> None:
-    _color(ctx, [args.fixed(c) for c in (red, green, blue, alpha)])
+    _color(ctx, [args.fixed(c, unsigned=ctx.compat.has("fixed_unsigned")) for c in (red, green, blue, alpha)])
 
 
 @api

@@ -28,15 +28,28 @@ MODES = Enums.of("matrix mode", "RC_MODELVIEW RC_PROJECTION RC_TEXTURE RC_MATRIX
 
 
 class MatrixStack:
-    """The current matrix plus up to 31 saved ones; ``depth`` counts the current one."""
+    """The current matrix plus up to 31 saved ones; ``depth`` counts the current one.
+
+    ``slots`` keeps what each push wrote into the vendor's stack array (slot i: the matrix
+    pushed from depth i + 1), which its matrix queries return (switch matrix_query)."""
 
     def __init__(self) -> None:
         self.top = np.eye(4)
         self.saved: list[np.ndarray] = []
+        self.slots: dict[int, np.ndarray] = {}
 
     @property
     def depth(self) -> int:
         return len(self.saved) + 1
+
+    def push(self) -> None:
+        self.slots[len(self.saved)] = self.top.copy()
+        self.saved.append(self.top.copy())
+
+    def vendor_slot(self) -> np.ndarray:
+        """The stack slot at the current depth: zeros until a push wrote it (the vendor's
+        matrix query)."""
+        return self.slots.get(len(self.saved), np.zeros((4, 4)))
 
 
 class MatrixState:
@@ -155,28 +168,28 @@ def rcLoadIdentity(ctx) -> None:
     ctx.matrices.load(np.eye(4))
 
 
-def _matrix_arg(m, kind: str) -> np.ndarray:
-    return from_gl(args.values(m, 16, kind, "matrix"))
+def _matrix_arg(ctx, m, kind: str) -> np.ndarray:
+    return from_gl(args.values(m, 16, kind, "matrix", unsigned=ctx.compat.has("fixed_unsigned")))
 
 
 @api
 def rcLoadMatrixf(ctx, m) -> None:
-    ctx.matrices.load(_matrix_arg(m, "f"))
+    ctx.matrices.load(_matrix_arg(ctx, m, "f"))
 
 
 @api
 def rcLoadMatrixx(ctx, m) -> None:
-    ctx.matrices.load(_matrix_arg(m, "x"))
+    ctx.matrices.load(_matrix_arg(ctx, m, "x"))
 
 
 @api
 def rcMultMatrixf(ctx, m) -> None:
-    ctx.matrices.mult(_matrix_arg(m, "f"))
+    ctx.matrices.mult(_matrix_arg(ctx, m, "f"))
 
 
 @api
 def rcMultMatrixx(ctx, m) -> None:
-    ctx.matrices.mult(_matrix_arg(m, "x"))
+    ctx.matrices.mult(_matrix_arg(ctx, m, "x"))
 
 
 def _rotate(ctx, angle, x, y, z) -> None:
@@ -192,7 +205,7 @@ def rcRotatef(ctx, angle, x, y, z) -> None:
 
 @api
 def rcRotatex(ctx, angle, x, y, z) -> None:
-    _rotate(ctx, *(args.fixed(v) for v in (angle, x, y, z)))
+    _rotate(ctx, *(args.fixed(v, unsigned=ctx.compat.has("fixed_unsigned")) for v in (angle, x, y, z)))
 
 
 @api
@@ -202,7 +215,7 @@ def rcScalef(ctx, x, y, z) -> None:
 
 @api
 def rcScalex(ctx, x, y, z) -> None:
-    ctx.matrices.transform(scaling(*(args.fixed(v) for v in (x, y, z))))
+    ctx.matrices.transform(scaling(*(args.fixed(v, unsigned=ctx.compat.has("fixed_unsigned")) for v in (x, y, z))))
 
 
 @api
@@ -212,7 +225,7 @@ def rcTranslatef(ctx, x, y, z) -> None:
 
 @api
 def rcTranslatex(ctx, x, y, z) -> None:
-    ctx.matrices.transform(translation(*(args.fixed(v) for v in (x, y, z))))
+    ctx.matrices.transform(translation(*(args.fixed(v, unsigned=ctx.compat.has("fixed_unsigned")) for v in (x, y, z))))
 
 
 @api
@@ -223,7 +236,7 @@ def rcPushMatrix(ctx) -> None:
     s = ms.stacks[ms.mode]
     if s.depth >= MAX_STACK_DEPTH:
         raise RCError(RC_STACK_OVERFLOW, f"matrix stack already {MAX_STACK_DEPTH} deep")
-    s.saved.append(s.top.copy())
+    s.push()
 
 
 @api

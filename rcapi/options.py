@@ -26,6 +26,9 @@ from .errors import invalid_value
 from .materials import DIFFUSE_SLOT, NORMAL_SLOT
 
 MAX_DEPTH_BOUNCE = 14
+VENDOR_DEPTH_BOUNCE = 0
+"""The initial depth bounce under the ``depth_bounce`` switch: the vendor leaves the member
+uninitialised, 0 on a fresh heap (API.md 0.5), primary rays only."""
 PRIMITIVE_FLAGS = {RC_USE_TRANSMITTANCE_SHADOW: FLAG_TRANSMITTANCE_SHADOW,
                    RC_USE_TEXTURE_ONLY: FLAG_TEXTURE_ONLY,
                    RC_USE_TEXTURE_ALPHA_SHADOW: FLAG_TEXTURE_ALPHA_SHADOW}
@@ -174,7 +177,8 @@ def rcClearColor(ctx, red, green, blue, alpha) -> None:
 
 @api
 def rcClearColorx(ctx, red, green, blue, alpha) -> None:
-    ctx.options.clear_color = tuple(args.fixed(c) for c in (red, green, blue, alpha))
+    unsigned = ctx.compat.has("fixed_unsigned")
+    ctx.options.clear_color = tuple(args.fixed(c, unsigned=unsigned) for c in (red, green, blue, alpha))
 
 
 def _min_distance(ctx, d: float) -> None:
@@ -194,7 +198,7 @@ def rcMinDistance(ctx, distance) -> None:
 @api
 def rcMinDistancex(ctx, distance) -> None:
     """rcMinDistance with a fixed-point (S15.16) distance."""
-    _min_distance(ctx, args.fixed(distance, "distance"))
+    _min_distance(ctx, args.fixed(distance, "distance", unsigned=ctx.compat.has("fixed_unsigned")))
 
 
 @api

@@ -5,7 +5,9 @@ Every pname has a kind that decides the conversions of API.md 10.1: "int" (names
 counts, booleans) is returned as is by every getter, Fixed included (the vendor does not
 scale integers by 65536); "float", "color" and "matrix" are float values: Integer rounds
 (colours: trunc(255 c), negative -> 0), Fixed is trunc(value * 65536). Matrix queries
-return the current matrix (DESIGN 5; the vendor returns a stack slot).
+return the current matrix (DESIGN 5; the vendor returns a stack slot). The vendor's answers
+are switches of the profile (rcapi.compat): matrix_query, clear_value_query,
+current_color_query.
 """
 from __future__ import annotations
 
@@ -15,7 +17,8 @@ from rcddk.scene import programmed_min_dist
 
 from . import args, constants as C
 from .arrays import KINDS
-from .constants import (RC_EXTENSIONS, RC_PRECISION_SIMX, RC_RENDERER, RC_VENDOR, RC_VERSION)
+from .constants import (RC_COMPAT_PROFILE, RC_EXTENSIONS, RC_PRECISION_SIMX, RC_RENDERER, RC_VENDOR,
+                        RC_VERSION)
 from .entry import api
 from .errors import constant_name, invalid_enum
 from .matrices import MAX_STACK_DEPTH, PALETTE_SIZE, to_gl
@@ -93,7 +96,8 @@ def state_values(ctx, pname: int) -> tuple[np.ndarray, str]:
     if pname in ZERO_PNAMES:
         return np.zeros(1), "int"
     if pname in MATRIX_PNAMES:
-        return to_gl(ctx.matrices.stacks[MATRIX_PNAMES[pname]].top), "matrix"
+        stack = ctx.matrices.stacks[MATRIX_PNAMES[pname]]
+        return to_gl(stack.vendor_slot() if ctx.compat.has("matrix_query") else stack.top), "matrix"
     if pname in DEPTH_PNAMES:
         return np.array([float(ctx.matrices.stacks[DEPTH_PNAMES[pname]].depth)]), "int"
     if pname in ARRAY_PNAMES:
@@ -105,8 +109,8 @@ def state_values(ctx, pname: int) -> tuple[np.ndarray, str]:
     table = {
         C.RC_ARRAY_BUFFER_BINDING: ((ctx.buffers.bound[C.RC_ARRAY_BUFFER],), "int"),
         C.RC_ELEMENT_ARRAY_BUFFER_BINDING: ((ctx.buffers.bound[C.RC_ELEMENT_ARRAY_BUFFER],), "int"),
-        C.RC_COLOR_CLEAR_VALUE: (ctx.options.clear_color, "color"),
-        C.RC_CURRENT_COLOR: (m.color, "color"),
+        C.RC_COLOR_CLEAR_VALUE: (_clear_value(ctx), "color"),
+        C.RC_CURRENT_COLOR: (_current_color(ctx), "color"),
         C.RC_CURRENT_AMBIENT: ((*m.cur.ambient, 1.0), "color"),
         C.RC_CURRENT_DIFFUSE: ((*m.cur.diffuse, 1.0), "color"),
         C.RC_CURRENT_SPECULAR: ((*m.cur.specular, 1.0), "color"),
@@ -121,6 +125,28 @@ def state_values(ctx, pname: int) -> tuple[np.ndarray, str]:
         v, kind = table[pname]
         return np.array(v, dtype=np.float64), kind
     raise invalid_enum(f"state query pname {constant_name(pname)}")
+
+
+def _clear_value(ctx) -> tuple:
+    """r, g, b, a; the vendor's r, g, b, (untouched), a under the ``clear_value_query`` switch
+    (``_out`` keeps the caller's params[3])."""
+    r, g, b, a = ctx.options.clear_color
+    return (r, g, b, 0.0, a) if ctx.compat.has("clear_value_query") else (r, g, b, a)
+
+
+def _current_color(ctx) -> tuple:
+    """The stored colour; under ``current_color_query`` a negative component reads -1 (the
+    vendor's float answer; integers clamp it to 0 anyway)."""
+    c = ctx.materials.color
+    return tuple(-1.0 if v < 0 else v for v in c) if ctx.compat.has("current_color_query") else c
+
+
+def _out(ctx, pname: int, params, result: np.ndarray):
+    """``args.out``; the vendor's RC_COLOR_CLEAR_VALUE leaves params[3] as the caller had it."""
+    if params is not None and pname == C.RC_COLOR_CLEAR_VALUE and ctx.compat.has("clear_value_query") \
+            and np.asarray(params).size >= result.size:
+        result[3] = np.asarray(params).ravel()[3]
+    return args.out(params, result)
 
 
 def _round(v: np.ndarray) -> np.ndarray:
@@ -150,25 +176,28 @@ def rcGetBooleanv(ctx, pname, params=None):
     if pname in NOT_BOOLEAN:
         raise invalid_enum(f"pname {constant_name(pname)} is not accepted by rcGetBooleanv")
     v, _ = state_values(ctx, pname)
-    return args.out(params, (v != 0).astype(np.uint8))
+    return _out(ctx, pname, params, (v != 0).astype(np.uint8))
 
 
 @api(on_error=_keep)
 def rcGetIntegerv(ctx, pname, params=None):
-    v, kind = state_values(ctx, _pname(pname))
-    return args.out(params, as_int(v, kind))
+    pname = _pname(pname)
+    v, kind = state_values(ctx, pname)
+    return _out(ctx, pname, params, as_int(v, kind))
 
 
 @api(on_error=_keep)
 def rcGetFloatv(ctx, pname, params=None):
-    v, _ = state_values(ctx, _pname(pname))
-    return args.out(params, v.astype(np.float32))
+    pname = _pname(pname)
+    v, _ = state_values(ctx, pname)
+    return _out(ctx, pname, params, v.astype(np.float32))
 
 
 @api(on_error=_keep)
 def rcGetFixedv(ctx, pname, params=None):
-    v, kind = state_values(ctx, _pname(pname))
-    return args.out(params, as_int(v, "int") if kind == "int" else args.to_fixed(v))
+    pname = _pname(pname)
+    v, kind = state_values(ctx, pname)
+    return _out(ctx, pname, params, as_int(v, "int") if kind == "int" else args.to_fixed(v))
 
 
 @api
@@ -202,7 +231,11 @@ def rcGetErrorReason(ctx) -> str:
 
 @api
 def rcGetString(ctx, name) -> str | None:
+    """RC_VENDOR, RC_RENDERER, RC_VERSION, RC_EXTENSIONS; this project's RC_PRECISION_SIMX (the
+    device model's variant) and RC_COMPAT_PROFILE (the convention profile, docs/api.md)."""
     name = args.enum(name, "name")
+    if name == RC_COMPAT_PROFILE:
+        return ctx.compat.name
     board = ctx.driver is not None and not ctx.driver.is_model
     if name == RC_PRECISION_SIMX and not board:
         return ctx.precision

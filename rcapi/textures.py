@@ -153,6 +153,8 @@ def rcTexImage2D(ctx, target, level, internalformat, width, height, border, form
     INTERNAL_FORMATS.check(ifmt)
     if ifmt != fmt:
         raise invalid_operation("format and internalformat differ")
+    if pixels is None and ctx.compat.has("teximage_null"):
+        return  # the vendor returns silently here, before its other checks (rcapi.compat)
     if border != 0 or level != 0 or width <= 0 or height <= 0:
         raise invalid_value(f"level {level}, border {border}, size {width}x{height}: level 0 "
                             "(mipmaps are generated), border 0, positive size")

@@ -192,9 +192,10 @@ def group_records_f32(lo: np.ndarray, hi: np.ndarray, roots: np.ndarray) -> np.n
 
 
 def transmit_values(m: Material) -> np.ndarray:
-    """Shadow transmittance per channel (HARDWARE 4.6): t for grey, t^(5 - 4 d) otherwise."""
+    """Shadow transmittance per channel (HARDWARE 4.6): t for grey, t^(5 - 4 d) otherwise
+    (d: ``m.transmit_diffuse`` when set, else the diffuse colour)."""
     t = float(m.transmittance)
-    d = np.asarray(m.diffuse, dtype=np.float64)
+    d = np.asarray(m.diffuse if m.transmit_diffuse is None else m.transmit_diffuse, dtype=np.float64)
     if t <= 0:
         return np.zeros(3)
     if d[0] == d[1] == d[2]:
@@ -252,7 +253,11 @@ def light_values(light: Light) -> dict[str, float | int]:
         vals.update(atten_w0=w[0], atten_w1=w[1], atten_w2=w[2], atten_enable=1,
                     atten_start=light.atten_start, atten_end=light.atten_end)
     vals["type"] = light.type
-    if light.type == DIRECTIONAL:
+    if light.type == DIRECTIONAL and light.direction_as_given:
+        d = np.asarray(light.direction, dtype=np.float64)
+        ln = np.linalg.norm(d)
+        vals.update({f"direction_{c}": d[i] / ln if ln > 0 else 0.0 for i, c in enumerate("xyz")})
+    elif light.type == DIRECTIONAL:
         d = np.asarray(light.position[:3], dtype=np.float64)
         ln = np.linalg.norm(d)
         # GL: a w = 0 position is the direction *towards* the light; the hardware wants the
@@ -264,7 +269,8 @@ def light_values(light: Light) -> dict[str, float | int]:
 
 
 def camera_basis(cam: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Orthonormal (right, up, backward) as gluLookAt makes them."""
+    """Orthonormal (right, up, backward) as gluLookAt makes them; with ``cam.up_as_given``
+    the up vector is ``cam.up`` normalised, as the vendor's rcuLookAt leaves it."""
     eye = np.asarray(cam.eye, dtype=np.float64)
     back = eye - np.asarray(cam.center, dtype=np.float64)
     nb = np.linalg.norm(back)
@@ -276,6 +282,9 @@ def camera_basis(cam: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if nr == 0:
         raise ValueError(f"camera up {cam.up} is parallel to the view direction")
     right /= nr
+    if cam.up_as_given:
+        up = np.asarray(cam.up, dtype=np.float64)
+        return right, up / np.linalg.norm(up), back
     up = np.cross(back, right)
     return right, up, back
 
@@ -291,11 +300,13 @@ def camera_option_values(cam: Camera) -> dict[str, float]:
 
 
 def pixel_geometry(cam: Camera, width: int, height: int) -> dict[str, float]:
-    """CONTROL pixel size and start so that rays pass through pixel centres."""
+    """CONTROL pixel size and start so that rays pass through pixel centres (through the
+    corners with ``cam.through_corners``, as the vendor's driver programs them)."""
     psx = cam.view_width / width
     psy = cam.view_height / height
+    half = 0.0 if cam.through_corners else 0.5
     return dict(pixel_size_x=psx, pixel_size_y=psy,
-                start_x=-cam.view_width / 2 + psx / 2, start_y=-cam.view_height / 2 + psy / 2)
+                start_x=-cam.view_width / 2 + half * psx, start_y=-cam.view_height / 2 + half * psy)
 
 
 def option_words(cam: Camera, opts, light_count: int) -> np.ndarray:

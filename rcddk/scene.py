@@ -98,6 +98,9 @@ class Material:
     refraction_index: float = 1.0
     texture: int = 0x0C000000
     normal_map: int = 0x0C000000
+    transmit_diffuse: tuple[float, float, float] | None = None
+    """The diffuse colour the shadow-transmit record is computed from when it is not
+    ``diffuse`` (the vendor's stale copy after RC_AMBIENT_AND_DIFFUSE); None: ``diffuse``."""
 
 
 POINT, DIRECTIONAL, SPOT = 0, 1, 2
@@ -119,6 +122,12 @@ class Light:
     attenuation: tuple[float, float, float] | None = None
     atten_start: float = 0.0
     atten_end: float = 0.0
+    direction_as_given: bool = False
+    """DIRECTIONAL only. False (GL): ``position`` is the direction towards the light, and the
+    driver programs the direction the light travels and a reference point behind the scene
+    from it. True (the vendor's convention): the direction register is ``direction``
+    normalised (zero stays zero) and the position register ``position``, a plane behind
+    which nothing is lit (ALGORITHMS.md 6.2)."""
 
 
 DEFAULT_LIGHT = Light(POINT, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (0.1, 0.1, 0.1),
@@ -136,6 +145,11 @@ class Camera:
     near: float = 1.0
     view_width: float = 1.104569600  # image-plane extents at ``near`` (vendor initial state)
     view_height: float = 0.828427200
+    through_corners: bool = False
+    """Rays through pixel corners (the vendor's CONTROL.start), not through pixel centres."""
+    up_as_given: bool = False
+    """basis1 is ``up`` normalised (the vendor's rcuLookAt, skewed when ``up`` is not
+    perpendicular to the view), not made orthonormal as gluLookAt does."""
 
 
 MIN_DIST_DEFAULT = 2.0 ** -15
