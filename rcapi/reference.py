@@ -17,7 +17,7 @@ import numpy as np
 
 from rcddk.scene import MIN_DIST_DEFAULT, MIN_DIST_RANGE
 
-from . import arrays, buffers, camera, constants, lights, materials, matrices, names, options, textures
+from . import arrays, buffers, camera, compat, constants, lights, materials, matrices, names, options, textures
 from .accepted import LISTED, Enums
 from .constants import RC_NO_ERROR
 from .entry import ACCEPTS, REGISTRY
@@ -184,6 +184,12 @@ def markdown() -> str:
             for what, rule, n in LIMITS]
     out += ["", "## rcGetString names", "", "| name | value at context creation |", "|---|---|"]
     out += [f"| {_names([v])} | `{ctx.rcGetString(v)!r}` |" for v in _probe(ctx.rcGetString, ctx)]
+    out += ["", "## Convention profiles", "",
+            "`Context(..., compat=...)`, `?compat=` on the device URL or `RC_COMPAT` (in that order;",
+            "default `gl`) take a profile, " + ", ".join(f"`{p}`" for p in compat.PROFILES)
+            + ", optionally followed by `,+SWITCH` / `,-SWITCH` items; anything else is a `ValueError`",
+            "listing these. The switches (what each does: [api.md](api.md), the vendor profile):",
+            ", ".join(f"`{s.name}`" for s in compat.SWITCHES) + "."]
     out += ["", "## Getter pnames and the initial state", "",
             "The pnames `rcGetBooleanv`, `rcGetIntegerv`, `rcGetFloatv` and `rcGetFixedv` accept",
             "(any other is `RC_INVALID_ENUM`), with what `rcGetFloatv` returns in a new context.",

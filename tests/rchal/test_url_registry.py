@@ -29,11 +29,11 @@ def test_an_unknown_inproc_option_is_a_value_error_naming_it_and_the_accepted_on
 
 
 @pytest.mark.parametrize("url, accepted", [
-    ("inproc://?speed=1", "memory_mib, precision, capture"),
-    ("serial:///dev/null?speed=1", "timeout, reply_timeout, retries, max_payload, baud, precision, capture"),
-    ("socket://127.0.0.1:1?speed=1", "timeout, reply_timeout, retries, max_payload, token, precision, capture"),
-    ("usb://1209:0001?speed=1", "timeout, reply_timeout, retries, max_payload, precision, capture"),
-    ("usbsim:///tmp/x.sock?speed=1", "timeout, reply_timeout, retries, max_payload, precision, capture"),
+    ("inproc://?speed=1", "memory_mib, precision, compat, capture"),
+    ("serial:///dev/null?speed=1", "timeout, reply_timeout, retries, max_payload, baud, precision, compat, capture"),
+    ("socket://127.0.0.1:1?speed=1", "timeout, reply_timeout, retries, max_payload, token, precision, compat, capture"),
+    ("usb://1209:0001?speed=1", "timeout, reply_timeout, retries, max_payload, precision, compat, capture"),
+    ("usbsim:///tmp/x.sock?speed=1", "timeout, reply_timeout, retries, max_payload, precision, compat, capture"),
 ])
 def test_every_scheme_rejects_an_unknown_option_before_opening_anything(url: str, accepted: str) -> None:
     with pytest.raises(UrlError, match=f"unknown option 'speed' for .*accepted options: {accepted}; accepted forms"):
@@ -63,7 +63,7 @@ def test_the_installed_registry_holds_the_five_schemes_with_their_forms() -> Non
     assert registry.forms_text().endswith(
         "link URLs (serial://, socket://, usb://, usbsim://) also take "
         "?timeout=S&reply_timeout=S&retries=N&max_payload=N; every URL takes "
-        "?precision=f24|f64|f24x|f32&capture=PATH")
+        "?precision=f24|f64|f24x|f32&compat=gl|vendor[,+SWITCH|,-SWITCH...]&capture=PATH")
 
 
 def test_a_scheme_module_is_imported_only_when_a_url_names_it() -> None:
@@ -148,7 +148,7 @@ def test_a_new_scheme_is_one_declaration_with_its_options_parsed_and_listed() ->
     t = open_transport("loop://here?words=8&flavour=b", registry)
     assert isinstance(t, _Loop) and t.regs.size == 8 and t.url == "loop://here?words=8&flavour=b"
     assert registry.forms_text() == ("accepted forms: loop://here[?words=N]; loop URLs (loop://) also take "
-                                     "?flavour=a|b; every URL takes ?precision=f24|f64|f24x|f32")
+                                     "?flavour=a|b; every URL takes ?precision=f24|f64|f24x|f32&compat=gl|vendor[,+SWITCH|,-SWITCH...]")
     with pytest.raises(UrlError, match=r"'loop://there': expected loop://here; accepted forms: loop://here"):
         open_transport("loop://there", registry)
     with pytest.raises(UrlError, match=r"option words='0' must be 1..1024"):
@@ -165,9 +165,9 @@ def test_a_wrapper_option_is_accepted_on_every_url_and_wraps_what_it_opened() ->
     t.write_regs(4, np.array([7, 8], np.uint32))
     assert t.writes == 1 and list(t.read_regs(4, 2)) == [7, 8]
     assert open_transport("loop://here", registry).__class__ is _Loop
-    with pytest.raises(UrlError, match="accepted options: memory_mib, precision, count;"):
+    with pytest.raises(UrlError, match="accepted options: memory_mib, precision, compat, count;"):
         open_transport("inproc://?bogus=1", registry)
-    assert registry.forms_text().endswith("every URL takes ?precision=f24|f64|f24x|f32&count=LABEL")
+    assert registry.forms_text().endswith("every URL takes ?precision=f24|f64|f24x|f32&compat=gl|vendor[,+SWITCH|,-SWITCH...]&count=LABEL")
 
 
 def test_a_wrapper_that_fails_closes_the_transport_it_was_given() -> None:
