@@ -13,12 +13,11 @@ A context takes its profile from ``Context(..., compat=...)``, else the device U
 ``?compat=`` (a host option: the transport keeps it, the device never sees it), else the
 ``RC_COMPAT`` environment variable, else ``gl`` (the order ``precision`` follows).
 ``rcGetString(RC_COMPAT_PROFILE)`` names the profile in force, in the canonical form
-``Profile.name`` gives. ``python -m rcapi.compat`` prints the table of docs/api.md.
+``Profile.name`` gives. ``python -m rcapi.reference compat`` prints the table of docs/api.md.
 """
 from __future__ import annotations
 
 import os
-import sys
 from dataclasses import dataclass
 
 COMPAT_ENV = "RC_COMPAT"
@@ -162,24 +161,27 @@ class Profile:
 
 
 def _accepted() -> str:
-    return (f"expected a profile ({', '.join(PROFILES)}) optionally followed by ,+SWITCH or "
-            f",-SWITCH items; the switches: {', '.join(BY_NAME)}")
+    return (f"expected a profile ({', '.join(PROFILES)}) optionally followed by ,+SWITCH (or "
+            f",SWITCH) and ,-SWITCH items; the switches: {', '.join(BY_NAME)}")
 
 
 def parse(text: str, what: str = "compat") -> Profile:
     """The profile ``text`` names (``vendor``, ``gl,+pixel_corners``, ``vendor,-lookat,-palette``);
-    ValueError listing the accepted profiles and switches for anything else."""
+    ValueError listing the accepted profiles and switches for anything else. An item without
+    a sign adds its switch (``gl,lookat``): a URL query decodes ``+`` as a space, so
+    ``?compat=gl,+lookat`` arrives as ``gl, lookat`` and means the same."""
     if not isinstance(text, str):
         raise TypeError(f"{what} must be a string such as 'vendor', not {type(text).__name__}")
     items = [t.strip() for t in text.split(",")]
     if items[0] not in PROFILES:
         raise ValueError(f"{what} {text!r}: unknown profile {items[0]!r}; {_accepted()}")
     on = set(PROFILES[items[0]])
-    bad = [t for t in items[1:] if t[:1] not in "+-" or t[1:] not in BY_NAME]
+    signed = [t if t[:1] in "+-" else "+" + t for t in items[1:]]
+    bad = [t for t, s in zip(items[1:], signed) if s[1:] not in BY_NAME]
     if bad:
         raise ValueError(f"{what} {text!r}: unknown item{'s' if len(bad) > 1 else ''} "
                          f"{', '.join(repr(b) for b in bad)}; {_accepted()}")
-    for t in items[1:]:
+    for t in signed:
         (on.add if t[0] == "+" else on.discard)(t[1:])
     return Profile(frozenset(on))
 
@@ -206,11 +208,3 @@ def table_markdown() -> str:
     out += ["", "| the same in both profiles | why |", "|---|---|"]
     out += [f"| {what} | {why} |" for what, why in SAME_IN_BOTH]
     return "\n".join(out)
-
-
-def main() -> None:
-    sys.stdout.write(table_markdown() + "\n")
-
-
-if __name__ == "__main__":
-    main()

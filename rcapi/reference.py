@@ -1,4 +1,5 @@
-"""docs/reference.md, generated: ``python -m rcapi.reference > docs/reference.md``.
+"""docs/reference.md, generated: ``python -m rcapi.reference > docs/reference.md``; and the
+switch table of docs/api.md: ``python -m rcapi.reference compat`` (rcapi.compat).
 
 Every fact comes from what the API checks and holds: the enum names each parameter accepts
 from the declarations the checks use (``rcapi.accepted``, ``@api(accepts=...)``), the
@@ -224,8 +225,12 @@ def _slug(title: str) -> str:
     return keep.replace(" ", "-")
 
 
-def main() -> None:
-    sys.stdout.write(markdown())
+def main(argv: list[str] | None = None) -> None:
+    """The reference; with ``compat``, the switch table of docs/api.md (rcapi.compat)."""
+    what = (sys.argv[1:] if argv is None else argv) or ["reference"]
+    if what not in (["reference"], ["compat"]):
+        raise SystemExit("usage: python -m rcapi.reference [compat]")
+    sys.stdout.write(markdown() if what == ["reference"] else compat.table_markdown() + "\n")
 
 
 if __name__ == "__main__":
