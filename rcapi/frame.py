@@ -119,11 +119,11 @@ class DeviceSync:
             up = self._upload(slot.texture)
             enable = slot.enabled and slot.texture is not None and slot.texture.has_image
             words.append(texture_word(up if enable else None, enable=enable, **_wrap_bits(slot)))
-        stale = m.register_diffuse is not None  # the vendor's AMBIENT_AND_DIFFUSE (rcapi.compat)
-        return Material(tuple(m.ambient), tuple(m.register_diffuse if stale else m.diffuse),
+        register = m.register_diffuse  # the vendor's AMBIENT_AND_DIFFUSE (rcapi.compat)
+        return Material(tuple(m.ambient), tuple(m.diffuse if register is None else register),
                         tuple(m.specular), m.specular_level, m.shininess, m.reflection,
                         m.transmittance, m.refraction_index, words[DIFFUSE_SLOT], words[NORMAL_SLOT],
-                        transmit_diffuse=tuple(m.diffuse) if stale else None)
+                        transmit_diffuse=None if register is None else tuple(m.diffuse))
 
     def sync_materials(self, table) -> dict[int, Material]:
         out = {name: self.material(m) for name, m in table.objects.items()}

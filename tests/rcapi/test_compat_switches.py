@@ -14,7 +14,7 @@ import pytest
 
 from rcapi import *  # noqa: F401,F403
 from rcapi import Context
-from rcddk.encode import camera_option_values, light_values, transmit_values
+from rcddk.encode import light_values, transmit_values
 from rcddk.scene import DIRECTIONAL, POINT
 from rchal.spec.registers import LIGHT, OPTION
 
@@ -517,6 +517,11 @@ def test_depth_bounce():
 
 # queries -------------------------------------------------------------------------------------
 
+def _modelview(ctx) -> np.ndarray:
+    """rcGetFloatv(RC_MODELVIEW_MATRIX) as a 4x4 in math orientation."""
+    return ctx.rcGetFloatv(RC_MODELVIEW_MATRIX).reshape(4, 4).T
+
+
 def test_matrix_query():
     """GL returns the current matrix; the vendor the stack slot at the current depth (API.md
     6): zeros at first and after a push, the pushed matrix after the pop that restored it."""
@@ -524,14 +529,13 @@ def test_matrix_query():
     t[0, 3] = 3
     for profile, on in profiles("matrix_query"):
         ctx = state(profile)
-        q = lambda: ctx.rcGetFloatv(RC_MODELVIEW_MATRIX).reshape(4, 4).T  # noqa: E731
-        np.testing.assert_array_equal(q(), np.zeros((4, 4)) if on else np.eye(4), err_msg=profile)
+        np.testing.assert_array_equal(_modelview(ctx), np.zeros((4, 4)) if on else np.eye(4), err_msg=profile)
         ctx.rcTranslatef(3, 0, 0)
         ctx.rcPushMatrix()
         ctx.rcScalef(2, 2, 2)
-        np.testing.assert_array_equal(q(), np.zeros((4, 4)) if on else t @ np.diag([2, 2, 2, 1]))
+        np.testing.assert_array_equal(_modelview(ctx), np.zeros((4, 4)) if on else t @ np.diag([2, 2, 2, 1]))
         ctx.rcPopMatrix()
-        np.testing.assert_array_equal(q(), t)
+        np.testing.assert_array_equal(_modelview(ctx), t)
         ok(ctx)
         ctx.close()
 

@@ -148,7 +148,8 @@ def test_a_new_scheme_is_one_declaration_with_its_options_parsed_and_listed() ->
     t = open_transport("loop://here?words=8&flavour=b", registry)
     assert isinstance(t, _Loop) and t.regs.size == 8 and t.url == "loop://here?words=8&flavour=b"
     assert registry.forms_text() == ("accepted forms: loop://here[?words=N]; loop URLs (loop://) also take "
-                                     "?flavour=a|b; every URL takes ?precision=f24|f64|f24x|f32&compat=gl|vendor[,+SWITCH|,-SWITCH...]")
+                                     "?flavour=a|b; every URL takes ?precision=f24|f64|f24x|f32"
+                                     "&compat=gl|vendor[,+SWITCH|,-SWITCH...]")
     with pytest.raises(UrlError, match=r"'loop://there': expected loop://here; accepted forms: loop://here"):
         open_transport("loop://there", registry)
     with pytest.raises(UrlError, match=r"option words='0' must be 1..1024"):
@@ -167,7 +168,8 @@ def test_a_wrapper_option_is_accepted_on_every_url_and_wraps_what_it_opened() ->
     assert open_transport("loop://here", registry).__class__ is _Loop
     with pytest.raises(UrlError, match="accepted options: memory_mib, precision, compat, count;"):
         open_transport("inproc://?bogus=1", registry)
-    assert registry.forms_text().endswith("every URL takes ?precision=f24|f64|f24x|f32&compat=gl|vendor[,+SWITCH|,-SWITCH...]&count=LABEL")
+    assert registry.forms_text().endswith("every URL takes ?precision=f24|f64|f24x|f32"
+                                          "&compat=gl|vendor[,+SWITCH|,-SWITCH...]&count=LABEL")
 
 
 def test_a_wrapper_that_fails_closes_the_transport_it_was_given() -> None:
