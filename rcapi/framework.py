@@ -21,7 +21,7 @@ three hooks; the framework owns the context and the frame loop::
         Tutorial.main()                       # command line: --frames --size --out --device --window
 
 As the vendor framework does, the framework calls ``rcDepthBounce(10)`` before
-``on_initialize``, and every ``on_draw`` that returns True is followed by ``rcFinish()``
+``on_initialize`` (where the profile's initial value differs), and every ``on_draw`` that returns True is followed by ``rcFinish()``
 (the vendor calls rcFinish and eglSwapBuffers after OnDraw; the swap's effect on the next
 rcFinish is kept, so the ``finish_skip`` switch renders every frame here too). The framework
 then reads the frame back (``rcReadPixels``), records its times and triangle count
@@ -67,7 +67,9 @@ from .frame import FrameRecord
 TEST_MODE_FRAMES = 3
 FRAMEWORK_DEPTH_BOUNCE = 10
 """The vendor's framework calls rcDepthBounce(10) before OnInitialize (API.md 0.5): the
-depth bounce its programs see whatever the profile's initial value (switch depth_bounce)."""
+depth bounce its programs see whatever the profile's initial value (switch depth_bounce).
+The call is made only where it changes something (not in the gl profile, whose initial
+value is 10), so the command streams' call lists of the gl profile stay as they were."""
 
 
 class RCFrameworkError(RuntimeError):
@@ -288,7 +290,8 @@ class RCFramework:
         try:
             with ctx:
                 assert ctx.driver is not None  # a Context made with render=True has one
-                ctx.rcDepthBounce(FRAMEWORK_DEPTH_BOUNCE)  # as the vendor's framework does
+                if ctx.options.depth_bounce != FRAMEWORK_DEPTH_BOUNCE:
+                    ctx.rcDepthBounce(FRAMEWORK_DEPTH_BOUNCE)  # as the vendor's framework does
                 t0 = time.perf_counter()
                 uploads = ctx.driver.static_uploads
                 ok = self.on_initialize()
