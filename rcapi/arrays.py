@@ -2,7 +2,8 @@
 
 A pointer is a Python buffer, or, while an RC_ARRAY_BUFFER is bound, a byte offset into
 that buffer object (GL semantics: the array keeps reading the object's current store, also
-after the buffer is unbound or its data replaced). It is read at draw time as ``type``
+after the buffer is unbound or its data replaced; the vendor's reset is the switch
+buffer_pointer_reset). It is read at draw time as ``type``
 says, ``stride`` bytes apart (0 = tightly packed), by the dtype rule of ``rcapi.typed``
 (memory is read as its bytes, a numpy array of other numbers is converted to the type). An
 array too short for the vertices a draw needs is RC_INVALID_VALUE, never a read past its
