@@ -21,9 +21,10 @@ three hooks; the framework owns the context and the frame loop::
         Tutorial.main()                       # command line: --frames --size --out --device --window
 
 As the vendor framework does, the framework calls ``rcDepthBounce(10)`` before
-``on_initialize`` (where the profile's initial value differs), and every ``on_draw`` that returns True is followed by ``rcFinish()``
-(the vendor calls rcFinish and eglSwapBuffers after OnDraw; the swap's effect on the next
-rcFinish is kept, so the ``finish_skip`` switch renders every frame here too). The framework
+``on_initialize`` (where the profile's initial value differs), and every ``on_draw`` that
+returns True is followed by ``rcFinish()`` (the vendor calls rcFinish and eglSwapBuffers
+after OnDraw; the swap's effect on the next rcFinish is kept, so the ``finish_skip``
+switch renders every frame here too). The framework
 then reads the frame back (``rcReadPixels``), records its times and triangle count
 (``FrameLog``), and writes ``<out>/<name>_<frame>.png`` (Pillow) or shows it in a window.
 
