@@ -8,6 +8,11 @@ Markers (declared in pyproject.toml, ``--strict-markers``): ``oracle`` for every
 cannot miss it; ``slow`` and ``e2e`` are set in the test files themselves. ``make check``
 runs ``-m "not slow and not oracle and not e2e"``.
 
+The SDK's environment switches (``RC_DEVICE``, ``RC_PRECISION``, ``RC_COMPAT``,
+``RC_CAPTURE``, ``RC_ERROR_CHECKING``) are cleared for the session: the tests assert the
+defaults and set a switch where they test it, so a user's shell that sets one for their own
+programs does not fail the suite.
+
 ``soak`` (a fixture): True under ``RCSDK_SOAK=1`` (``make soak``): tests marked ``soak`` run
 their long version (more fuzz frames, more seeds) then.
 """
@@ -21,6 +26,12 @@ import pytest
 ROOT = pathlib.Path(__file__).resolve().parent
 BY_FOLDER = {ROOT / "tests" / "oracle": "oracle"}
 SOAK_ENV = "RCSDK_SOAK"
+SDK_ENV = ("RC_DEVICE", "RC_PRECISION", "RC_COMPAT", "RC_CAPTURE", "RC_ERROR_CHECKING")
+
+
+def pytest_configure(config) -> None:
+    for name in SDK_ENV:
+        os.environ.pop(name, None)
 
 
 def pytest_collection_modifyitems(config, items) -> None:
