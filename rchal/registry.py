@@ -18,7 +18,7 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 from importlib.metadata import entry_points
-from typing import Any, Callable, Iterable, Mapping, TypeVar
+from typing import Any, Callable, Iterable, Mapping, Sequence, TypeVar
 
 from .options import Option, OptionSet
 from .spec.registers import VARIANTS
@@ -32,10 +32,11 @@ __all__ = ["COMPAT", "PRECISION", "SCHEME_GROUP", "URL_OPTIONS", "WRAPPER_GROUP"
 SCHEME_GROUP = "rcsdk.transports"
 WRAPPER_GROUP = "rcsdk.wrappers"
 
-Opener = Callable[[str, str, Mapping[str, Any]], Transport]
+Opener = Callable[[str, str, Mapping[str, Any]], "Transport | Sequence[Transport]"]
 """``open(url, rest, options)``: the whole URL (for errors), the part between ``//`` and
 ``?``, and the parsed values of the options the query carries (the scheme's own, its shared
-sets' and ``URL_OPTIONS``); UrlError for a ``rest`` of the wrong form."""
+sets' and ``URL_OPTIONS``); UrlError for a ``rest`` of the wrong form. Returns one
+``Transport``, or a list of them for a scheme declared ``opens_many``."""
 
 PRECISION = Option(
     "precision", str, "the device's precision variant (docs/precision.md); the driver writes it to "
@@ -54,7 +55,9 @@ and ``transport.compat``)."""
 class Scheme:
     """One URL scheme: ``form`` is the URL without its query (``serial://PATH``), ``meaning``
     one Markdown line for the README, ``options`` its own query options, ``shared`` the option
-    sets it takes with other schemes (the link client's)."""
+    sets it takes with other schemes (the link client's). ``opens_many``: one URL of it is
+    several devices (a pool of boards, ``dask://``) and its opener returns a list of
+    transports; ``rchal.url.open_transports`` opens it, ``open_transport`` refuses it."""
 
     name: str
     form: str
@@ -62,6 +65,7 @@ class Scheme:
     open: Opener
     options: tuple[Option, ...] = ()
     shared: tuple[OptionSet, ...] = ()
+    opens_many: bool = False
 
     @property
     def full_form(self) -> str:
