@@ -140,6 +140,8 @@ IP = Layout("IP_", "N_IP", (
     ("WATCHDOG", 1, "step limit per ray (SIMX.watchdog or the default)"),
     ("UNITS", 1, "SIMX_UNITS bits of the units the frame runs"),
     ("SHIFTS", 3, "bit positions of R, G, B in a framebuffer word"),
+    ("ROW0", 1, "row of the full frame that the grid's row 0 is (SIMX.first_row, in samples with "
+                "super sampling): primary rays of grid row y go through row ROW0 + y"),
 ))
 """Integer frame parameters (int64)."""
 

@@ -27,19 +27,27 @@ either source of values; the layouts are abi.py's), run the kernels, collect the
 counters (counters.py).
 OPTION.super_sampling renders 2 x 2 samples per pixel and averages them (supersample.py);
 adaptive rendering is not modelled (every pixel is rendered).
+Several boards (HARDWARE.md 8): a card renders the band CONTROL.resolution.height high into
+framebuffer_0 from row 0; SIMX.first_row (this model's extension) says which row of the full
+frame its row 0 is, so its primary rays are the full frame's bit for bit (0: rays from
+CONTROL.start.y as the vendor's per-card start.y says). SIMX.clock_mhz is the clock the
+model stands for; given a clock or a thread count it paces its frames and reports their
+measured time as tick_count (boardclock.py), else the deterministic cost model.
 Does not model: interrupts (the DDK never enables them), sw_reset, cache_clear, multiple
 cores, the DMA engine.
 """
 from __future__ import annotations
 
 import dataclasses
+import time
 
 import numpy as np
 
 from rchal.spec.registers import (AST, CONFIG, CONTROL, ERR_MEMORY, ERR_REGISTER, ERR_RESOLUTION,
                                   ERR_SATURATED, OPTION, REPORT, SIMX, UNIT_TEXTURE, VARIANTS)
+from .boardclock import BoardTiming, kernel_threads
 from .abi import ALL_UNITS, C_ERR, C_ERR_ADDR, C_NAN, IP_SHIFTS, L_TYPE, N_COUNTERS, SH
-from .counters import U32_MAX, write_counters
+from .counters import U32_MAX, saturate, write_counters
 from .f32records import F32Decoder
 from .frameparams import frame_params, register_values
 from .memory import DEFAULT_SIZE, DeviceMemory
@@ -94,7 +102,8 @@ class FrameInputs:
 class Device:
     """A RayCore 1000 device model (``DeviceModel`` of ``rchal.transport``)."""
 
-    def __init__(self, memory_bytes: int = DEFAULT_SIZE, precision: str = "f24") -> None:
+    def __init__(self, memory_bytes: int = DEFAULT_SIZE, precision: str = "f24",
+                 clock_mhz: int | None = None, threads: int | None = None) -> None:
         self.regs = RegisterFile()
         self.mem = DeviceMemory(memory_bytes)
         self.decoder = SceneDecoder(self.mem)
@@ -106,6 +115,13 @@ class Device:
         if precision not in VARIANTS:
             raise ValueError(f"precision {precision!r}: expected one of {', '.join(VARIANTS)}")
         self.regs.set(SIMX, "variant", VARIANTS.index(precision))
+        self.timing = BoardTiming(clock_mhz, threads)
+        self.regs.set(SIMX, "clock_mhz", self.timing.clock_mhz)
+
+    @property
+    def clock_mhz(self) -> int:
+        """The clock this model stands for (SIMX.clock_mhz; a link server announces it in INFO)."""
+        return self.timing.clock_mhz
 
     # DeviceModel
     def reg_read(self, addr: int, count: int) -> np.ndarray:
@@ -145,12 +161,16 @@ class Device:
         regs = self.regs
         regs.set(CONTROL, "end", 0)
         counters = np.zeros(N_COUNTERS, dtype=np.int64)
+        started = time.perf_counter()
         try:
-            counters = self._render()
+            with kernel_threads(self.timing.threads):
+                counters = self._render()
         except MalformedImage as e:
             self._error(e.code, e.address)
         self.frames += 1
         write_counters(regs, counters)
+        if self.timing.timed:
+            regs.set(REPORT, "tick_count", saturate(self.timing.ticks(self.timing.pace(started))))
         regs.set(REPORT, "frame_write_address", regs.get(CONFIG, "framebuffer_0"))
         regs.set(SIMX, "frame_count", self.frames & U32_MAX)
         regs.set(CONTROL, "thread_end", 1)
@@ -220,8 +240,9 @@ class Device:
         else:
             grid = (w, h, frame.stride)
             target = self.mem.words[frame.fb_addr // 4:(frame.fb_addr + frame.fb_bytes) // 4]
+        row0 = int(self.regs.get(SIMX, "first_row")) * (supersample.FACTOR if ss else 1)
         cam, fp, ip = frame_params(ft, inputs.values, frame.opt, inputs.f32_records, grid, units,
-                                   int(self.regs.get(SIMX, "watchdog")))
+                                   int(self.regs.get(SIMX, "watchdog")), row0)
         if ss:
             cam = supersample.sample_camera(cam)
         shade = SH.tuple_of(MATERIALS=inputs.materials.astype(ft), LIGHTS=inputs.lights.astype(ft),

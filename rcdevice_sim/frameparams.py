@@ -37,13 +37,14 @@ def register_values(*blocks: Mapping[str, float]) -> dict[str, float]:
 
 
 def frame_params(ft, values: Mapping[str, float], opt: Mapping[str, int], f32_records: bool,
-                 grid: tuple[int, int, int], units: int,
-                 watchdog: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 grid: tuple[int, int, int], units: int, watchdog: int,
+                 row0: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(cam, fp, ip) of a frame: ``values`` by FRAME_F32 name (f24 registers or f32 record),
     ``opt`` the unpacked OPTION block (switches and the framebuffer packing), ``f32_records``
     whether the values and the scene come from the f32 records, ``grid`` (width, height,
     row stride) of the rendered grid, ``units`` the SIMX_UNITS bits, ``watchdog``
-    SIMX.watchdog (0: the default)."""
+    SIMX.watchdog (0: the default), ``row0`` the full frame's row of the grid's row 0 (a
+    card's band with several boards: its rays are the full frame's, bit for bit)."""
     min_dist = float(values["min_dist"])
     cam = CAM.pack(ft, values)
     fp = FP.pack(ft, values, TMIN=min_dist if min_dist > 0 else T_MIN_EMULATOR,
@@ -51,5 +52,5 @@ def frame_params(ft, values: Mapping[str, float], opt: Mapping[str, int], f32_re
                  BARY_ERR=BARY_ERR_F32 if f32_records else BARY_ERR_F24)
     w, h, stride = grid
     ip = IP.pack(np.int64, opt, W=w, H=h, STRIDE=stride, WATCHDOG=int(watchdog) or DEFAULT_WATCHDOG,
-                 UNITS=units, SHIFTS=FRAMEBUFFER_PACKING[int(opt["rgba_mode"])][:3])
+                 UNITS=units, SHIFTS=FRAMEBUFFER_PACKING[int(opt["rgba_mode"])][:3], ROW0=row0)
     return cam, fp, ip

@@ -45,7 +45,7 @@ from .abi import (CAM_DISTANCE, CAM_EYE, C_ERR, C_ERR_ADDR, C_NAN, C_PIXELS, C_R
                   FLAG_TEXTURE_ONLY, FP_BARY_ERR, FP_BG, FP_CA_END, FP_CA_START, FP_CA_W, FP_OFFSET,
                   FP_THRESHOLD, FP_TMIN, G_GROUPS, G_INFO_LOD, G_INFO_N, G_INFO_UV, G_LEAF_F,
                   G_LEAF_I, G_NODES_F, G_NODES_I, G_TRI_FLAGS, G_TRI_MAT, IP_BOUNCE, IP_CAM_ATTEN,
-                  IP_COLOR_SHADOW, IP_H, IP_LOD, IP_NORMAL_MAP, IP_SHADOW, IP_SHIFTS, IP_STRIDE,
+                  IP_COLOR_SHADOW, IP_H, IP_LOD, IP_NORMAL_MAP, IP_ROW0, IP_SHADOW, IP_SHIFTS, IP_STRIDE,
                   IP_UNITS, IP_W, IP_WATCHDOG, KIND_OTHER, KIND_PRIMARY, KIND_REFLECTION,
                   KIND_REFRACTION, KIND_SHADOW, L_TYPE, M_AMB, M_DIFF, M_REFL, M_RIDX, M_SPEC,
                   M_TRANS, N_V, SF_COLS, SH_LIGHTS, SH_MATERIALS, SH_TEX_DATA, SH_TEX_TABLE,
@@ -285,7 +285,7 @@ def trace_tile(tx, ty, cam, fp, ip, geo, shade, fb, v, texel, stk_n, stk_t0, stk
     pf, sk_n, sk_f, res_f, res_i = pk
     primary_hits(tx, ty, width, height, cam, tmin, tmax, groups, node_f, node_i, leaf_f, leaf_i,
                  watchdog, pf, sk_n, sk_f, v, stk_n, stk_t0, stk_t1, res_f, res_i, counters, fx,
-                 top, fp[FP_BARY_ERR])
+                 top, fp[FP_BARY_ERR], ip[IP_ROW0])
     # a primary miss is the background (the state machine below would find the same word)
     bg = fp[FP_BG:FP_BG + 3]
     bg_word = (np.uint32(to_byte(bg[0])) << s0) | (np.uint32(to_byte(bg[1])) << s1) | \

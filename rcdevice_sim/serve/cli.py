@@ -85,6 +85,13 @@ def build_parser() -> argparse.ArgumentParser:
                         f"seconds (default {HANDSHAKE_TIMEOUT:g})")
     p.add_argument("--precision", default="f24", help="precision variant: f24 (default), f64, f24x, f32")
     p.add_argument("--memory-mib", type=int, default=256, help="device memory in MiB (default 256)")
+    p.add_argument("--clock-mhz", type=int, metavar="MHZ",
+                   help="the board clock the model stands for (announced in INFO and SIMX.clock_mhz; "
+                        "default 100): the model paces its frames to it and reports their measured "
+                        "time as tick_count (docs/cluster.md)")
+    p.add_argument("--threads", type=int, metavar="N",
+                   help="numba threads of the device's kernels (default: numba's); given, tick_count "
+                        "is the measured frame time, as with --clock-mhz")
     p.add_argument("--idle-timeout", type=_non_negative, default=IDLE_TIMEOUT, metavar="S",
                    help=f"drop a served TCP/usbsim host silent for S seconds (hosts ping every "
                         f"{PING_INTERVAL:g} s when idle; default {IDLE_TIMEOUT:g}, 0: never)")
@@ -213,7 +220,8 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(stream=sys.stderr, level=logging.WARNING if args.quiet else logging.INFO,
                         format="rcdevice_sim serve %(asctime)s %(message)s")
     try:
-        device = create_device(precision=args.precision, memory_mib=args.memory_mib)
+        device = create_device(precision=args.precision, memory_mib=args.memory_mib,
+                               clock_mhz=args.clock_mhz, threads=args.threads)
     except ValueError as e:
         print(f"rcdevice_sim serve: {e}", file=sys.stderr)
         return 2

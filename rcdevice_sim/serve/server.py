@@ -245,7 +245,8 @@ class LinkServer:
                 return Kind.NACK, Nack.UNSUPPORTED, f"{type(dev).__name__} has no reset()".encode()
             reset()
             return Kind.ACK, Nack.NONE, b""
-        info = LinkInfo(VERSION, self.max_payload, int(dev.mem_size()), self.keepalive_interval, self.name)
+        info = LinkInfo(VERSION, self.max_payload, int(dev.mem_size()), self.keepalive_interval, self.name,
+                        getattr(dev, "clock_mhz", None))
         return Kind.ACK, Nack.NONE, info.pack()
 
     def _wait(self, req: Frame, cancel: threading.Event) -> Answer:

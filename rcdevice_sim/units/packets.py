@@ -294,12 +294,13 @@ def _walk(pf, sk_n, sk_f, tmin, tmax, groups, node_f, node_i, leaf_f, leaf_i, wa
 @njit(cache=True, _nrt=False, error_model="numpy")
 def primary_hits(tx, ty, width, height, cam, tmin, tmax, groups, node_f, node_i, leaf_f, leaf_i,
                  watchdog, pf, sk_n, sk_f, ray, stk_n, stk_t0, stk_t1, res_f, res_i, counters,
-                 fx=None, top=1, bary_err=0.0):
+                 fx=None, top=1, bary_err=0.0, row0=0):
     """Closest hits of the primary rays of the TILE x TILE tile (tx, ty) of the screen.
 
     Writes res_i[k] = (prim, error) and res_f[k] = (t, beta, gamma, direction) of the tile's pixel
     k = yy * TILE + xx (pixels off the screen are left alone): closest_hit's results for the
-    ray from the eye (CAM_EYE) through the pixel. ``cam`` is the pipeline's camera vector;
+    ray from the eye (CAM_EYE) through the pixel (of row ``row0`` + y of the full frame: a
+    band of several boards computes the full frame's rays). ``cam`` is the pipeline's camera vector;
     ``pf``, ``sk_n``, ``sk_f`` the packet's scratch (PF_ROWS * LANES, PACKET_STACK,
     (PACKET_STACK, SK_ROWS * LANES)); ``ray`` ((3, 3) or more rows) and ``stk_*``
     closest_hit's scratch for the fallback. Node steps and triangle tests are added to
@@ -320,7 +321,7 @@ def primary_hits(tx, ty, width, height, cam, tmin, tmax, groups, node_f, node_i,
                 x = tx * TILE + px + j % PACKET_W
                 y = ty * TILE + py + j // PACKET_W
                 valid = (x < width) & (y < height)
-                d0, d1, d2 = pixel_direction(cv, x, y, fx)
+                d0, d1, d2 = pixel_direction(cv, x, y + row0, fx)
                 pf[R_VALID * LANES + j] = ft(1.0) if valid else ft(0.0)
                 pf[R_O * LANES + j] = cv[CAM_EYE]
                 pf[(R_O + 1) * LANES + j] = cv[CAM_EYE + 1]

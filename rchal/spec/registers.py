@@ -264,6 +264,12 @@ MATERIAL = Block("MATERIAL", 0x20000, 16, (
 ), count=512, stride=0x40, doc="materials 0..511")
 
 SIMX_ID = 0x58534352  # "RCSX" as little-endian bytes
+DEFAULT_CLOCK_MHZ = 100
+"""The device model's clock unless it is given one: the vendor emulator's (HARDWARE.md 9.4)."""
+MAX_CLOCK_MHZ = 1000
+"""The highest clock a device model may be given (SIMX.clock_mhz)."""
+BOARD_CLOCK_MHZ = 84
+"""A real board's clock when it does not say (the Arria V board's, HARDWARE.md 9.4)."""
 
 VARIANTS = ("f24", "f64", "f24x", "f32")
 """Precision variants by their SIMX.variant code."""
@@ -303,7 +309,8 @@ if tuple(SIMX_ERRORS) != tuple(range(ERR_SATURATED + 1)):
 
 SIMX = Block("SIMX", 0x08000, 32, (
     _f("id", 0x00, access=RO, reset=SIMX_ID, doc='"RCSX": the software model answers'),
-    _f("version", 0x04, 0, 16, access=RO, reset=1),
+    _f("version", 0x04, 0, 16, access=RO, reset=2,
+       doc="2: clock_mhz and first_row exist (1: they read 0 and are not honoured)"),
     _f("variant", 0x08, 0, 4, doc="precision: " + ", ".join(f"{i} {v}" for i, v in enumerate(VARIANTS))),
     _f("force_full", 0x08, 8, 1, doc="run every unit even when the frame does not need it"),
     _f("error_code", 0x0C, 0, 8, access=W1C, doc="first error of the last frame (write 1s to clear)"),
@@ -321,6 +328,14 @@ SIMX = Block("SIMX", 0x08000, 32, (
                                        "CONFIG.primitive_info)"),
     _f("f32_state", 0x40, doc="f32 state block: frame_f32 at +0, light_f32[8] at +0x100, "
                               "material_f32[512] at +0x400"),
+    _f("clock_mhz", 0x44, 0, 16, access=RO, reset=DEFAULT_CLOCK_MHZ,
+       doc="the board's clock the model stands for (HARDWARE.md 9.4's GetClockMHz; inproc "
+           "?clock_mhz=, serve --clock-mhz): the host's estimate of a frame is tick_count * "
+           "4096 / clock_mhz microseconds"),
+    _f("first_row", 0x48, 0, 16,
+       doc="several boards (HARDWARE.md 8): the row of the full frame that this card's row 0 is; "
+           "primary rays of row y go through start.y + (first_row + y) * pixel_size.y, so each "
+           "band is the full frame's, bit for bit (0: one board, or the vendor's per-card start.y)"),
 ), doc="simulator extension (not vendor hardware)")
 
 BLOCKS: tuple[Block, ...] = (INFO, CONFIG, CONTROL, OPTION, REPORT, AST, SIMX, LIGHT, MATERIAL)

@@ -1,6 +1,7 @@
 """``inproc://``: the device model in this process, reached by direct calls.
 
-The URL takes no path; its options (``precision``, ``memory_mib``) go to the device factory.
+The URL takes no path; its options (``precision``, ``memory_mib``, ``clock_mhz``,
+``threads``) go to the device factory.
 
 rchal may not import the device model (layers import downward only), so the model is found
 through the ``rcsdk.devices`` entry point group, as Mesa finds a driver by name: the
@@ -16,6 +17,7 @@ import numpy as np
 
 from ..options import Option, UrlError
 from ..registry import PRECISION, Scheme
+from ..spec.registers import DEFAULT_CLOCK_MHZ, MAX_CLOCK_MHZ
 from ..transport import DeviceModel, ProgressCallback, Transport, TransportError
 
 ENTRY_POINT_GROUP = "rcsdk.devices"
@@ -60,15 +62,23 @@ class InprocTransport(Transport):
 
 MEMORY_MIB = Option("memory_mib", int, "MiB of device memory (the device model's default and limits apply)",
                     "N", exclusive_minimum=0)
+CLOCK_MHZ = Option("clock_mhz", int, f"the board clock the model stands for (SIMX.clock_mhz, default "
+                   f"{DEFAULT_CLOCK_MHZ}); given, the model paces its frames to that clock and reports "
+                   f"their measured time as tick_count (several boards: docs/cluster.md)", "MHZ",
+                   minimum=1, maximum=MAX_CLOCK_MHZ)
+THREADS = Option("threads", int, "numba threads of this device's kernels (default: numba's); given, "
+                 "tick_count is the measured frame time, as with clock_mhz", "N", minimum=1)
+DEVICE_OPTIONS = (PRECISION, MEMORY_MIB, CLOCK_MHZ, THREADS)
+"""The URL options that go to the device factory as its keyword arguments."""
 
 
 def open_inproc(url: str, rest: str, options: Mapping[str, Any]) -> InprocTransport:
-    """A new device model from the ``rcsdk.devices`` factory, built with the URL's precision and
-    memory size (the factory's keyword arguments)."""
+    """A new device model from the ``rcsdk.devices`` factory, built with the URL's precision,
+    memory size, clock and threads (the factory's keyword arguments)."""
     if rest:
         raise UrlError("inproc:// takes no path")
-    return InprocTransport(**{o.name: options[o.name] for o in (PRECISION, MEMORY_MIB) if o.name in options})
+    return InprocTransport(**{o.name: options[o.name] for o in DEVICE_OPTIONS if o.name in options})
 
 
 SCHEME = Scheme("inproc", "inproc://", "the device model in this process (the default), no copies",
-                open_inproc, options=(MEMORY_MIB,))
+                open_inproc, options=(MEMORY_MIB, CLOCK_MHZ, THREADS))

@@ -33,7 +33,12 @@ BUSY_RETRY_DELAY = 0.05
 """Seconds the host waits before resending a request the device NACKed as BUSY."""
 
 INFO_FORMAT = struct.Struct("<IIQI")
-"""INFO answer: protocol version, max payload, memory bytes, keepalive ms; then a UTF-8 name."""
+"""INFO answer: protocol version, max payload, memory bytes, keepalive ms; then a UTF-8 name,
+optionally followed by a NUL and ``key=value`` extensions separated by ``;``."""
+INFO_EXTENSION_SEPARATOR = b"\0"
+"""Ends the name where the INFO answer carries extensions (``clock_mhz=N``): a compatible
+addition to version 1. A host that predates it shows them as the tail of the device's name;
+a device that predates it sends none, and the host takes the clock as unknown."""
 WAIT_REQUEST = struct.Struct("<III")
 """WAIT_IRQ request payload: mask, value, device-side timeout in ms."""
 WAIT_ANSWER = struct.Struct("<II")
@@ -59,18 +64,26 @@ class LinkInfo:
     mem_size: int
     keepalive_interval: float
     name: str
+    clock_mhz: int | None = None
+    """The board clock the device announces (HARDWARE.md 9.4's GetClockMHz), None if it does not."""
 
     def pack(self) -> bytes:
+        ext = f"clock_mhz={int(self.clock_mhz)}" if self.clock_mhz is not None else ""
         return INFO_FORMAT.pack(self.version, self.max_payload, self.mem_size,
-                                round(self.keepalive_interval * 1000)) + self.name.encode()
+                                round(self.keepalive_interval * 1000)) + self.name.encode() \
+            + (INFO_EXTENSION_SEPARATOR + ext.encode() if ext else b"")
 
     @classmethod
     def unpack(cls, payload: bytes) -> "LinkInfo":
         if len(payload) < INFO_FORMAT.size:
             raise ValueError(f"INFO answer of {len(payload)} bytes: expected at least {INFO_FORMAT.size}")
         version, max_payload, mem_size, keepalive_ms = INFO_FORMAT.unpack_from(payload)
-        name = payload[INFO_FORMAT.size:].decode("utf-8", errors="replace")
-        return cls(version, max_payload, mem_size, keepalive_ms / 1000, name)
+        name, _, ext = payload[INFO_FORMAT.size:].partition(INFO_EXTENSION_SEPARATOR)
+        fields = dict(item.partition("=")[::2] for item in ext.decode("utf-8", errors="replace").split(";")
+                      if item)
+        clock = fields.get("clock_mhz", "")
+        return cls(version, max_payload, mem_size, keepalive_ms / 1000, name.decode("utf-8", errors="replace"),
+                   int(clock) if clock.isdigit() and int(clock) > 0 else None)
 
 
 def negotiated_payload(host_max: int, device_max: int, byte_time: float) -> int:

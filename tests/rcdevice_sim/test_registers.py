@@ -35,7 +35,8 @@ def test_reset_values():
     dev, hal = device_hal()
     assert hal.read_field(INFO, "magic_code") == MAGIC
     assert hal.read_field(SIMX, "id") == SIMX_ID
-    assert hal.read_field(SIMX, "version") == 1
+    assert hal.read_field(SIMX, "version") == 2
+    assert hal.read_field(SIMX, "clock_mhz") == 100 and hal.read_field(SIMX, "first_row") == 0
     assert hal.read_field(SIMX, "variant") == 0
     assert hal.read_field(SIMX, "error_code") == 0
     assert hal.read_field(CONTROL, "end") == 0

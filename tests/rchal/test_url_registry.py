@@ -24,12 +24,12 @@ def test_an_unknown_inproc_option_is_a_value_error_naming_it_and_the_accepted_on
         open_transport("inproc://?bogus=1")
     text = str(err.value)
     assert "unknown option 'bogus' for inproc://" in text
-    assert "accepted options: memory_mib, precision" in text
+    assert "accepted options: memory_mib, clock_mhz, threads, precision" in text
     assert "accepted forms: inproc://" in text and "socket://HOST:PORT" in text
 
 
 @pytest.mark.parametrize("url, accepted", [
-    ("inproc://?speed=1", "memory_mib, precision, compat, capture"),
+    ("inproc://?speed=1", "memory_mib, clock_mhz, threads, precision, compat, capture"),
     ("serial:///dev/null?speed=1", "timeout, reply_timeout, retries, max_payload, baud, precision, compat, capture"),
     ("socket://127.0.0.1:1?speed=1", "timeout, reply_timeout, retries, max_payload, token, precision, compat, capture"),
     ("usb://1209:0001?speed=1", "timeout, reply_timeout, retries, max_payload, precision, compat, capture"),
@@ -58,7 +58,7 @@ def test_the_installed_registry_holds_the_five_schemes_with_their_forms() -> Non
     registry = default_registry()
     assert registry.names == ("inproc", "serial", "socket", "usb", "usbsim")
     assert [s.full_form for s in registry.schemes()] == [
-        "inproc://[?memory_mib=N]", "serial://PATH[?baud=N]", "socket://HOST:PORT[?token=SECRET]", "usb://VID:PID",
+        "inproc://[?memory_mib=N&clock_mhz=MHZ&threads=N]", "serial://PATH[?baud=N]", "socket://HOST:PORT[?token=SECRET]", "usb://VID:PID",
         "usbsim://PATH"]
     assert registry.forms_text().endswith(
         "link URLs (serial://, socket://, usb://, usbsim://) also take "
@@ -166,7 +166,7 @@ def test_a_wrapper_option_is_accepted_on_every_url_and_wraps_what_it_opened() ->
     t.write_regs(4, np.array([7, 8], np.uint32))
     assert t.writes == 1 and list(t.read_regs(4, 2)) == [7, 8]
     assert open_transport("loop://here", registry).__class__ is _Loop
-    with pytest.raises(UrlError, match="accepted options: memory_mib, precision, compat, count;"):
+    with pytest.raises(UrlError, match="accepted options: memory_mib, clock_mhz, threads, precision, compat, count;"):
         open_transport("inproc://?bogus=1", registry)
     assert registry.forms_text().endswith("every URL takes ?precision=f24|f64|f24x|f32"
                                           "&compat=gl|vendor[,+SWITCH|,-SWITCH...]&count=LABEL")
@@ -220,8 +220,8 @@ def test_the_readme_url_tables_are_the_registry_s() -> None:
 
 def test_the_url_tables_list_every_scheme_and_option() -> None:
     tables = url_tables_markdown()
-    for form in ("`inproc://[?memory_mib=N]`", "`serial://PATH[?baud=N]`", "`socket://HOST:PORT[?token=SECRET]`",
-                 "`usb://VID:PID`", "`usbsim://PATH`"):
+    for form in ("`inproc://[?memory_mib=N&clock_mhz=MHZ&threads=N]`", "`serial://PATH[?baud=N]`",
+                 "`socket://HOST:PORT[?token=SECRET]`", "`usb://VID:PID`", "`usbsim://PATH`"):
         assert f"| {form} |" in tables
     for row in ("| `precision` | every URL | `f24`, `f64`, `f24x`, `f32` |",
                 "| `baud` | `serial://` | whole number > 0 | 115200 |",
