@@ -12,10 +12,17 @@ f64) are in ``rcddk.simx``; the driver reaches them through ``self.simx``, which
 board, so a board only ever gets f24 records and only the f24 variant. The driver keeps the
 triangles of the static scene, so a switch of variant re-sends what the new variant reads
 without the application uploading its scene again.
+
+Several boards (HARDWARE.md 8): ``Driver([hal, hal, ...])`` drives them as one through
+``rcddk.boards.BoardSet``: ``self.hal`` is then its fan-out (every write to every board), the
+surface is padded to whole 16-line blocks, and the frame's CONTROL, wait and readback are
+per card (``BoardSet.render``); ``board_figures`` holds each card's part of the last frame.
+One HAL, or a list of one, is the one-board driver, command for command as before.
 """
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +32,7 @@ from rchal.provenance import labelled
 from rchal.spec.records import FRAMEBUFFER_PACKING, GROUP_BOX, MATERIAL_COUNT
 from rchal.spec.registers import AST, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION, REPORT, VARIANTS
 
+from .boards import BLOCK_LINES, BoardFigures, BoardLost, BoardSet
 from .encode import (f24_box_words, frame_values, light_block, material_block, option_words,
                      pixel_geometry, primitive_info_records, transmit_records, triangle_records)
 from .heap import DeviceHeap
@@ -34,7 +42,7 @@ from .scene import (DEFAULT_LIGHT, Camera, Light, Material, Options, TriangleSet
                     programmed_min_dist)
 from .simx import F32_VARIANTS, DeviceError, GroupBoxes, Simx
 
-__all__ = ["DeviceError", "Driver", "FrameTimes", "FRAME_TIMEOUT", "MAX_RESOLUTION"]
+__all__ = ["BoardLost", "DeviceError", "Driver", "FrameTimes", "FRAME_TIMEOUT", "MAX_RESOLUTION"]
 
 FRAME_TIMEOUT = 30.0
 MAX_RESOLUTION = 2048
@@ -68,10 +76,16 @@ class FrameTimes:
 
 
 class Driver:
-    """Drives one device through a HAL: a driver developer's entry point."""
+    """Drives one device through a HAL, or several boards through a HAL each: a driver
+    developer's entry point."""
 
-    def __init__(self, hal: Hal, width: int = 800, height: int = 480,
+    def __init__(self, hals: Hal | Sequence[Hal], width: int = 800, height: int = 480,
                  precision: str | None = None) -> None:
+        members = [hals] if isinstance(hals, Hal) else list(hals)
+        if not members:
+            raise ValueError("a driver of no device: expected a Hal or a list of them")
+        self.boards = BoardSet(members) if len(members) > 1 else None
+        hal = self.boards.hal if self.boards is not None else members[0]
         self.hal = hal
         self.heap = DeviceHeap(hal.mem_size())
         self.camera = Camera()
@@ -84,7 +98,10 @@ class Driver:
         self.static_uploads = 0
         self.times = FrameTimes()
         self.static_build_time = 0.0
-        self.simx = Simx.detect(hal, self.heap)
+        if self.boards is None:
+            self.simx = Simx.detect(hal, self.heap)
+        else:
+            self.simx = Simx(hal, self.heap) if self.boards.all_models else None
         _check_resolution(width, height)
         self._fb_addr = self._set_surface(width, height)
         self._init_registers()
@@ -146,9 +163,13 @@ class Driver:
         self._fb_addr = self._set_surface(width, height)
 
     def _set_surface(self, width: int, height: int) -> int:
-        """Size and padded surface; returns the address of a new framebuffer for it."""
+        """Size and padded surface (to 8, the DDK's; with several boards the height to whole
+        16-line blocks, so that the bands cover every line); returns the address of a new
+        framebuffer for it."""
         self.width, self.height = int(width), int(height)
-        self.surface = (_round_up(self.width, 8), _round_up(self.height, 8))
+        self.surface = (_round_up(self.width, 8),
+                        _round_up(self.height, 8 if self.boards is None else BLOCK_LINES))
+        self._bands = np.zeros((self.surface[1], self.surface[0]), dtype=np.uint32)
         return self.heap.alloc(4 * self.surface[0] * self.surface[1], 0x2000)
 
     @labelled
@@ -252,6 +273,8 @@ class Driver:
                                  programmed_min_dist(self.options.min_dist))
             f32.write_f32_frame(frame, self.lights or [DEFAULT_LIGHT], self.materials, groups)
         times.upload = time.perf_counter() - t1
+        if self.boards is not None:
+            return self._render_boards(self.boards, times, timeout)
         t2 = time.perf_counter()
         self.hal.write_block(CONTROL, self._control_words())
         self.hal.wait_for(CONTROL, "end", 1, timeout)
@@ -288,19 +311,60 @@ class Driver:
             raise RuntimeError(f"region {name} has no device memory yet (the frame places it first)")
         return addr
 
-    def _control_words(self) -> np.ndarray:
-        vals = pixel_geometry(self.camera, self.width, self.height)
+    @labelled
+    def _render_boards(self, boards: BoardSet, times: FrameTimes, timeout: float) -> np.ndarray:
+        """The frame on several boards: each card's CONTROL, wait and band (BoardSet.render)."""
+        t2 = time.perf_counter()
+        raw, times.readback = boards.render(self._control_values(), self._fb_addr, self.surface, timeout)
+        times.render = time.perf_counter() - t2 - times.readback
+        self._bands = raw
+        img = self._decode(raw)
+        self.times = times
+        return img
+
+    def _control_values(self) -> dict[str, float | int]:
+        """The CONTROL fields of the whole frame."""
+        vals: dict[str, float | int] = dict(pixel_geometry(self.camera, self.width, self.height))
         bg = self.options.background
         vals.update(width=self.surface[0], height=self.surface[1], fb_stride=self.surface[0],
                     background_r=bg[0], background_g=bg[1], background_b=bg[2],
                     chip_mask=0xE, start=1, cache_clear=1)
-        return CONTROL.pack(vals)
+        return vals
+
+    def _control_words(self) -> np.ndarray:
+        return CONTROL.pack(self._control_values())
+
+    @property
+    def board_count(self) -> int:
+        """The boards the frames are spread over (1 for one device)."""
+        return 1 if self.boards is None else self.boards.count
+
+    def board_names(self) -> list[str]:
+        """Each board's name and clock, one line each."""
+        if self.boards is not None:
+            return self.boards.describe()
+        return [f"board 0 ({getattr(self.hal.transport, 'url', '') or type(self.hal.transport).__name__})"]
+
+    @property
+    def board_figures(self) -> BoardFigures | None:
+        """Each card's part of the last frame over several boards (None with one device)."""
+        return None if self.boards is None else self.boards.figures
+
+    def close(self) -> None:
+        """Release the device (every board's link)."""
+        (self.boards or self.hal).close()
 
     @labelled
     def read_framebuffer(self) -> np.ndarray:
-        """framebuffer_0 decoded to (height, width, 3) uint8, cropped to the resolution."""
+        """framebuffer_0 decoded to (height, width, 3) uint8, cropped to the resolution (with
+        several boards: the bands of the last frame, as read back from their cards)."""
         sw, sh = self.surface
-        raw = self.hal.read_mem(self._fb_addr, 4 * sw * sh).view(np.uint32).reshape(sh, sw)
+        if self.boards is not None:
+            return self._decode(self._bands)
+        return self._decode(self.hal.read_mem(self._fb_addr, 4 * sw * sh).view(np.uint32).reshape(sh, sw))
+
+    def _decode(self, raw: np.ndarray) -> np.ndarray:
+        """Surface words (rows of the padded surface) to (height, width, 3) uint8, cropped."""
         raw = raw[:self.height, :self.width]
         mode = int(self.hal.read_field(OPTION, "rgba_mode"))
         shifts = FRAMEBUFFER_PACKING[mode]

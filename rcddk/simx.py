@@ -38,6 +38,15 @@ class DeviceError(RuntimeError):
     """The device finished a frame with an error code in the SIMX block."""
 
 
+def check_error(hal: Hal) -> None:
+    """Raise DeviceError for the error code of the model's last frame, and clear it."""
+    code = int(hal.read_field(SIMX, "error_code"))
+    if code:
+        addr = int(hal.read_field(SIMX, "error_address"))
+        hal.write32(SIMX.addr("error_code"), 0xFF)
+        raise DeviceError(f"device reported error {code} ({SIMX_ERRORS.get(code, '?')}) at {addr:#x}")
+
+
 class Simx:
     """The device model's extensions, written through the HAL of one model."""
 
@@ -72,12 +81,7 @@ class Simx:
 
     def check_error(self) -> None:
         """Raise DeviceError for the error code of the last frame, and clear it."""
-        code = int(self.hal.read_field(SIMX, "error_code"))
-        if code:
-            addr = int(self.hal.read_field(SIMX, "error_address"))
-            self.hal.write32(SIMX.addr("error_code"), 0xFF)
-            raise DeviceError(f"device reported error {code} ({SIMX_ERRORS.get(code, '?')}) "
-                              f"at {addr:#x}")
+        check_error(self.hal)
 
     def counters(self) -> dict[str, int]:
         """Every SIMX field: the extension counters of the last frame among them."""

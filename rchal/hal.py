@@ -29,10 +29,13 @@ class Hal:
 
     ``capture`` (or the ``RC_CAPTURE`` environment variable) names a command-stream file:
     every transaction is then recorded into it (``rchal.capture``, docs/streams.md).
+    ``record=False`` records nothing whatever they say: a HAL over transports that are each
+    recorded already (the driver's fan-out to several boards, rcddk.boards).
     """
 
-    def __init__(self, transport: Transport, capture: str | os.PathLike | None = None) -> None:
-        self.transport = capture_wrap(transport, capture)
+    def __init__(self, transport: Transport, capture: str | os.PathLike | None = None,
+                 record: bool = True) -> None:
+        self.transport = capture_wrap(transport, capture) if record else transport
         self.mem_write_observers: list[MemWriteObserver] = []
 
     # raw words
