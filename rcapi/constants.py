@@ -215,9 +215,13 @@ RC_EXTENSIONS = 0x1F03
 # Extension RC_SIMX_precision (this project, docs/api.md): rcGetString names the device
 # model's active precision variant ("f24", "f24x", "f32" or "f64")
 RC_PRECISION_SIMX = 0x1F10
+# This project's several boards (docs/cluster.md): rcGetString names the boards a frame is
+# spread over, one line each (name and clock); rcGetIntegerv gives their number
+RC_BOARDS = 0x1F11
 # This project's rcMinDistance (docs/api.md): the minimum hit distance, a pname of
 # rcGetFloatv / rcGetFixedv; 0x1F20 lies outside every range the vendor's constants use
 RC_MIN_DISTANCE = 0x1F20
+RC_BOARD_COUNT = 0x1F21
 # This project's convention profiles (docs/api.md): rcGetString names the profile in force
 # ("gl", "vendor", or one with single switches, "vendor,-lookat"), on every device
 RC_COMPAT_PROFILE = 0x1F30

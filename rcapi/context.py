@@ -9,7 +9,10 @@ thread's current context (``rcapi.entry``), and each is also a method: ``ctx.rcF
 ``close()`` (and leaving ``with``) releases the device; any rc* call on a closed context
 raises ``ContextClosed``.
 Its width and height are its surface, as an EGL surface is: the viewport starts as
-(0, 0, width, height). ``device`` is a device URL (else RC_DEVICE, else inproc://);
+(0, 0, width, height). ``device`` is a device URL (else RC_DEVICE, else inproc://), or several boards: a list of
+URLs or one string of them separated by commas (RC_DEVICE may hold one too); the driver
+spreads every frame over them (HARDWARE.md 8, docs/cluster.md) and the application changes
+nothing else; ``rcGetIntegerv(RC_BOARD_COUNT)`` says how many there are;
 ``render=False`` makes a context without a device: every call behaves the same, rcFinish
 records the frame (``last_frame``) but renders nothing (for tests of the geometry).
 ``precision`` picks the device model's precision variant (DESIGN 6, docs/precision.md):
@@ -27,10 +30,11 @@ from __future__ import annotations
 
 import functools
 import os
+from collections.abc import Sequence
 
 import numpy as np
 
-from rchal import open_hal
+from rchal import open_hals
 from rchal.spec.registers import VARIANTS
 from rcddk.driver import Driver
 
@@ -61,7 +65,7 @@ def _error_checking(asked: bool | None) -> bool:
 
 
 class Context:
-    def __init__(self, width: int = 800, height: int = 480, device: str | None = None,
+    def __init__(self, width: int = 800, height: int = 480, device: str | Sequence[str] | None = None,
                  render: bool = True, precision: str | None = None,
                  error_checking: bool | None = None, compat: str | None = None) -> None:
         if not (isinstance(width, int) and isinstance(height, int)):
@@ -89,17 +93,21 @@ class Context:
         self.compat: _compat.Profile = _compat.GL
         self._precision = precision or os.environ.get(PRECISION_ENV) or None
         if render:
-            hal = open_hal(device)
-            wanted = precision or getattr(hal.transport, "precision", None) \
+            hals = open_hals(device)
+            wanted = precision or getattr(hals[0].transport, "precision", None) \
                 or os.environ.get(PRECISION_ENV) or None
-            if wanted is not None and wanted not in VARIANTS:
-                hal.close()
-                raise ValueError(f"{PRECISION_ENV}={wanted!r}: expected one of {', '.join(VARIANTS)}")
             try:
-                self.compat = _compat.choose(compat, getattr(hal.transport, "compat", None))
-                self.driver = Driver(hal, width, height, precision=wanted)
+                if wanted is not None and wanted not in VARIANTS:
+                    raise ValueError(f"{PRECISION_ENV}={wanted!r}: expected one of {', '.join(VARIANTS)}")
+                asked = {getattr(h.transport, "compat", None) for h in hals} - {None}
+                if len(asked) > 1:
+                    raise ValueError(f"the boards' URLs ask for different convention profiles "
+                                     f"({', '.join(sorted(map(str, asked)))}); a context has one")
+                self.compat = _compat.choose(compat, asked.pop() if asked else None)
+                self.driver = Driver(hals, width, height, precision=wanted)
             except ValueError:
-                hal.close()
+                for hal in hals:
+                    hal.close()
                 raise
         else:
             self.compat = _compat.choose(compat, None)
@@ -149,7 +157,7 @@ class Context:
         self.closed = True
         if self.driver is not None:
             try:
-                self.driver.hal.close()
+                self.driver.close()
             finally:
                 self.driver = None
                 self.sync.driver = None

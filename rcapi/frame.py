@@ -79,6 +79,9 @@ class FrameRecord:
     height: int
     image: np.ndarray | None = None
     times: object = None
+    boards: object = None
+    """The driver's BoardFigures of the frame over several boards (blocks, ticks and board
+    time of each card, bytes broadcast); None with one device."""
 
     @property
     def triangles(self) -> TriangleSet:
@@ -176,6 +179,7 @@ def _render(ctx, dyn: TriangleSet) -> FrameRecord:
             d.camera, d.options, d.lights = rec.camera, rec.options, rec.lights
             rec.image = d.render(dyn if len(dyn) else None)
             rec.times = d.times
+            rec.boards = d.board_figures
         else:
             rec.image = np.zeros((h, w, 3), np.uint8)
         ctx.framebuffer = rec.image

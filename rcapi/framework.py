@@ -38,7 +38,8 @@ then reads the frame back (``rcReadPixels``), records its times and triangle cou
   (the API's primitive assembly to world space and its state hand-over); ``build``,
   ``upload``, ``render``, ``readback`` = the driver's ``FrameTimes`` of the frame (dynamic
   kd-tree build and encoding, memory and register writes, device render, framebuffer
-  read); ``pixels`` = rcReadPixels; ``total`` = all of them (not the PNG write).
+  read); ``pixels`` = rcReadPixels; ``total`` = all of them (not the PNG write). With
+  several boards ``boards`` holds the driver's per-card figures (``BoardFigures``).
   ``RunLog.init`` holds ``on_initialize`` (texture uploads, the static tree build).
 * **Compile line**: while the numba kernels of the kd-tree builder or the device compile
   (a cold cache, a new precision or unit set), one updating line on stderr says so
@@ -94,6 +95,9 @@ class FrameLog:
     pixels: float = 0.0
     path: str | None = None
     image: np.ndarray | None = field(default=None, repr=False)
+    boards: object = field(default=None, repr=False)
+    """The driver's BoardFigures with several boards (each card's blocks, ticks, board time;
+    the bytes broadcast), None with one device."""
 
 
 @dataclass
@@ -350,7 +354,7 @@ class RCFramework:
         times = d.times
         f = FrameLog(self.frame_index, len(rec.static) + len(rec.dynamic), len(rec.static),
                      len(rec.dynamic), build=times.build, upload=times.upload,
-                     render=times.render, readback=times.readback)
+                     render=times.render, readback=times.readback, boards=d.board_figures)
         driver_part = f.build + f.upload + f.render + f.readback
         f.api = (t1 - t0) + max(0.0, (t2 - t1) - driver_part)
         f.pixels = t3 - t2

@@ -17,8 +17,8 @@ from rcddk.scene import programmed_min_dist
 
 from . import args, constants as C
 from .arrays import KINDS
-from .constants import (RC_COMPAT_PROFILE, RC_EXTENSIONS, RC_PRECISION_SIMX, RC_RENDERER, RC_VENDOR,
-                        RC_VERSION)
+from .constants import (RC_BOARDS, RC_COMPAT_PROFILE, RC_EXTENSIONS, RC_PRECISION_SIMX, RC_RENDERER,
+                        RC_VENDOR, RC_VERSION)
 from .entry import api
 from .errors import constant_name, invalid_enum
 from .matrices import MAX_STACK_DEPTH, PALETTE_SIZE, to_gl
@@ -120,6 +120,7 @@ def state_values(ctx, pname: int) -> tuple[np.ndarray, str]:
         C.RC_MATRIX_MODE: ((ctx.matrices.mode,), "int"),
         C.RC_VIEWPORT: (tuple(ctx.camera.viewport), "int"),
         C.RC_MIN_DISTANCE: ((programmed_min_dist(ctx.options.min_dist),), "float"),
+        C.RC_BOARD_COUNT: ((0 if ctx.driver is None else ctx.driver.board_count,), "int"),
     }
     if pname in table:
         v, kind = table[pname]
@@ -239,6 +240,8 @@ def rcGetString(ctx, name) -> str | None:
     board = ctx.driver is not None and not ctx.driver.is_model
     if name == RC_PRECISION_SIMX and not board:
         return ctx.precision
+    if name == RC_BOARDS:
+        return "" if ctx.driver is None else "\n".join(ctx.driver.board_names())
     if name == RC_EXTENSIONS and not board:
         return " ".join(e for e in (STRINGS[RC_EXTENSIONS], PRECISION_EXTENSION) if e)
     if name not in STRINGS:
