@@ -89,6 +89,20 @@ def map_revision() -> str:
     return h.hexdigest()[:12]
 
 
+COMPATIBLE_REVISIONS = {
+    "f6fbf75f5ddc": "the map before SIMX version 2, which added clock_mhz and first_row in SIMX "
+                    "words no earlier driver wrote; every other block, field and record is as it was",
+}
+"""Earlier revisions the current map extends without moving anything: a stream of one reads
+and replays the same under it (its reads of the new fields are the device's counters' kind,
+free in comparisons)."""
+
+
+def readable_revision(revision: object) -> bool:
+    """True for the current revision and the earlier ones it is compatible with."""
+    return revision == map_revision() or revision in COMPATIBLE_REVISIONS
+
+
 def preamble(version: int = FORMAT_VERSION) -> bytes:
     return PREAMBLE.pack(MAGIC, version, 0, 0)
 

@@ -128,7 +128,7 @@ class StreamReader:
             raise StreamError(f"{self.path}: chunk 0 (the header): {problem}")
         self.header = Header(values, version, first.raw)
         mine = fmt.map_revision()
-        if values.get("revision") != mine and not any_revision:
+        if not fmt.readable_revision(values.get("revision")) and not any_revision:
             raise StreamError(f"{self.path}: recorded with register map revision "
                               f"{values.get('revision')}; this rchal.spec is revision {mine}")
 
