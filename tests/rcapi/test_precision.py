@@ -58,7 +58,7 @@ def test_without_a_device_the_requested_one(monkeypatch):
 def test_a_real_board_has_no_precision_extension(monkeypatch):
     import rcapi.context as context_module
     monkeypatch.delenv("RC_PRECISION", raising=False)
-    monkeypatch.setattr(context_module, "open_hal", lambda url: Hal(SilentBoard()))
+    monkeypatch.setattr(context_module, "open_hals", lambda url: [Hal(SilentBoard())])
     with Context(16, 16):
         assert rcGetString(RC_EXTENSIONS) == ""
         assert rcGetString(RC_PRECISION_SIMX) is None and rcGetError() == RC_INVALID_ENUM

@@ -186,7 +186,7 @@ def test_a_device_given_a_clock_reports_it_and_paces_its_ticks() -> None:
 
 def test_the_vendors_f24_start_y_changes_few_pixels_and_only_at_vertical_edges() -> None:
     """A real board gets start.y = f24(start_y + pixel_size_y * first line): the band's rays
-    move by that rounding, under 1/1000 of a pixel here. The pixels it changes are at most
+    move by that rounding (here up to 0.0003 pixel, 0.002 at 800 x 480). The pixels it changes are at most
     2 % of the image, each one where the one-board image changes from the row above or below
     (an edge the rays straddle), by any amount there (a ray that now misses an edge)."""
     w, h = 160, 128
