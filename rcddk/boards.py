@@ -174,7 +174,8 @@ class FanOut(Transport):
     def __init__(self, boards: "BoardSet") -> None:
         self.boards = boards
         self.url = ",".join(getattr(c.hal.transport, "url", "") for c in boards.cards)
-        asked = {getattr(c.hal.transport, "precision", None) for c in boards.cards} - {None}
+        asked = {str(p) for p in (getattr(c.hal.transport, "precision", None) for c in boards.cards)
+                 if p is not None}
         if len(asked) > 1:
             raise ValueError(f"the boards' URLs ask for different precision variants "
                              f"({', '.join(sorted(asked))}); the driver runs every board in one")

@@ -129,7 +129,7 @@ def _opened(scheme: Scheme, url: str, rest: str, values: dict, wrappers: list,
         opened = scheme.open(url, rest, values)
     except UrlError as e:
         raise UrlError(f"device URL {url!r}: {e}; {registry.forms_text()}") from None
-    members: list[Transport] = list(opened) if isinstance(opened, (list, tuple)) else [opened]
+    members: list[Transport] = [opened] if isinstance(opened, Transport) else list(opened)
     if not scheme.opens_many and len(members) != 1:
         raise TypeError(f"{scheme.name}:// opened {len(members)} transports; a scheme that opens "
                         f"several declares opens_many=True")

@@ -58,8 +58,8 @@ def test_the_installed_registry_holds_the_five_schemes_with_their_forms() -> Non
     registry = default_registry()
     assert registry.names == ("inproc", "serial", "socket", "usb", "usbsim")
     assert [s.full_form for s in registry.schemes()] == [
-        "inproc://[?memory_mib=N&clock_mhz=MHZ&threads=N]", "serial://PATH[?baud=N]", "socket://HOST:PORT[?token=SECRET]", "usb://VID:PID",
-        "usbsim://PATH"]
+        "inproc://[?memory_mib=N&clock_mhz=MHZ&threads=N]", "serial://PATH[?baud=N]",
+        "socket://HOST:PORT[?token=SECRET]", "usb://VID:PID", "usbsim://PATH"]
     assert registry.forms_text().endswith(
         "link URLs (serial://, socket://, usb://, usbsim://) also take "
         "?timeout=S&reply_timeout=S&retries=N&max_payload=N; every URL takes "
