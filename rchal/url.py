@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Sequence
+from typing import cast
 from urllib.parse import parse_qsl, urlsplit
 
 from .options import UrlError
@@ -129,10 +130,7 @@ def _opened(scheme: Scheme, url: str, rest: str, values: dict, wrappers: list,
         opened = scheme.open(url, rest, values)
     except UrlError as e:
         raise UrlError(f"device URL {url!r}: {e}; {registry.forms_text()}") from None
-    members: list[Transport] = [opened] if isinstance(opened, Transport) else list(opened)
-    if not scheme.opens_many and len(members) != 1:
-        raise TypeError(f"{scheme.name}:// opened {len(members)} transports; a scheme that opens "
-                        f"several declares opens_many=True")
+    members = list(cast(Sequence[Transport], opened)) if scheme.opens_many else [cast(Transport, opened)]
     out: list[Transport] = []
     try:
         for transport in members:
