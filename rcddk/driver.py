@@ -372,7 +372,8 @@ class Driver:
                         axis=-1).astype(np.uint8)
 
     def report(self) -> dict[str, int]:
-        """REPORT and (on the model) SIMX counters of the last frame."""
+        """REPORT and (on the model) SIMX counters of the last frame (with several boards the
+        first board's; every card's ticks are in ``board_figures``)."""
         out = {k: int(v) for k, v in self.hal.read_block(REPORT).items()}
         if self.simx is not None:
             out.update(self.simx.counters())

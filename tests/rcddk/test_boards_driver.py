@@ -204,3 +204,16 @@ def test_the_vendors_f24_start_y_changes_few_pixels_and_only_at_vertical_edges()
     assert not (changed & ~edge).any()
     band0 = d.board_figures.cards[0].blocks * BLOCK_LINES
     assert not changed[:band0].any()          # the first card's start.y is the frame's own
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_super_sampled_bands_are_the_one_boards_image(n: int) -> None:
+    """With OPTION.super_sampling the model renders each band's sample rows from row
+    2 * first_row of the full sample grid."""
+    def render(transports):
+        hals = [Hal(t) for t in transports]
+        d = Driver(hals if len(hals) > 1 else hals[0], 48, 64)
+        d.options.super_sampling = True
+        setup(d, 48, 64)
+        return d.render()
+    assert np.array_equal(render(boards(n)), render(boards(1)))
