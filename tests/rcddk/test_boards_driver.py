@@ -6,6 +6,7 @@ the boards' speed ratio under a deterministic tick source (a board whose ticks r
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from rchal import Hal
 from rchal.spec.registers import CONTROL, REPORT, SIMX
 from rchal.transport import Transport
 from rchal.transports.inproc import InprocTransport
-from rcddk.boards import BLOCK_LINES, elapsed_us
+from rcddk.boards import BLOCK_LINES, BoardLost, elapsed_us
 from rcddk.driver import Driver
 from rcddk.scene import Camera, Light, Material, TriangleSet
 from rcdevice_sim.device import Device
@@ -217,3 +218,28 @@ def test_super_sampled_bands_are_the_one_boards_image(n: int) -> None:
         setup(d, 48, 64)
         return d.render()
     assert np.array_equal(render(boards(n)), render(boards(1)))
+
+
+class Stalling(Recording):
+    """A board whose CONTROL write takes ``stall`` seconds (a frame far too long)."""
+
+    stall = 0.0
+
+    def write_regs(self, addr: int, words: np.ndarray) -> None:
+        if addr == CONTROL.offset():
+            time.sleep(self.stall)
+        super().write_regs(addr, words)
+
+
+def test_a_card_that_does_not_finish_within_the_frames_one_timeout_is_named_and_dropped() -> None:
+    fast, slow = boards(1)[0], Stalling(InprocTransport(Device(memory_bytes=32 << 20)))
+    d = Driver([Hal(fast), Hal(slow)], 32, 32)
+    setup(d, 32, 32)
+    d.render()
+    slow.stall = 2.0
+    with pytest.raises(BoardLost, match=r"board 1 \(inproc://\).*did not finish its band \(lines 16..31\) "
+                                        r"within the frame's timeout of 0.2 s"):
+        d.render(timeout=0.2)
+    assert d.board_count == 1
+    _, (one,) = frames(boards(1), 32, 32)
+    assert np.array_equal(d.render(), one)
