@@ -32,6 +32,8 @@ from rcdevice_sim.device import Device
 MEM = 256 << 10
 SEED = 20261214
 FRAME_LIMIT_S = 2.0
+FIRST_ROWS = (0, 0, 0, 0, 1, 16, 0, 0xFFFF)
+"""SIMX.first_row values the programs cycle through (0: one board)."""
 
 
 @dataclass
@@ -96,6 +98,9 @@ def _program(rng, hal: Hal, i: int) -> np.ndarray:
     hal.write32(SIMX.addr("variant"), int(rng.choice([0] * 16 + [1, 1, 2, 3])))
     hal.write32(SIMX.addr("watchdog"), int(rng.choice([0, 1, 100, 5000])))
     hal.write32(SIMX.addr("error_code"), 0xFF)
+    # the band's first row of several boards, from the frame number: the random sequence
+    # stays the one the tests' counts were taken from
+    hal.write32(SIMX.addr("first_row"), FIRST_ROWS[(i // 3) % len(FIRST_ROWS)])
     ctl = _words(rng, CONTROL.dwords, 0.2)
     if i % 4:
         ctl = CONTROL.pack(dict(width=int(rng.integers(1, 17)), height=int(rng.integers(1, 17)),
