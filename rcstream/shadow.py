@@ -3,8 +3,10 @@
 The memory regions come from the registers in force, never from the driver: CONFIG's base
 addresses (nodes, list, primitives, primitive infos, transmit, framebuffer), SIMX's f32
 extension pointers when SIMX.f32_enable is set, and the textures the MATERIAL texture and
-normal-map words point at. Arrays whose length no register gives (nodes, list, primitives,
-primitive infos) reach to the next region's base. Memory is kept whole (a zero-filled array
+normal-map words point at (a word whose sizes are outside 16..1024 texels, which the
+device ends the frame on as a bad texture word, describes no region). Arrays whose length
+no register gives (nodes, list, primitives, primitive infos) reach to the next region's
+base. Memory is kept whole (a zero-filled array
 the size of the device's, pages touched only where written) with the 64-byte bursts written.
 """
 from __future__ import annotations
@@ -13,9 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rchal.spec.records import (F32_STATE_BYTES, KD_NODE, LIST_ENTRY, MATERIAL_COUNT, MEMORY_BURST,
-                                PRIMITIVE_INFO, PRIMITIVE_INFO_F32, TEXTURE_ADDRESS_UNIT, TRANSMIT,
-                                TRIANGLE, TRIANGLE_F32, Record, mip_level_count, mip_level_offset)
+from rchal.spec.records import (F32_STATE_BYTES, KD_NODE, LIST_ENTRY, MATERIAL_COUNT, MAX_TEXTURE_LOG,
+                                MEMORY_BURST, MIN_TEXTURE_LOG, PRIMITIVE_INFO, PRIMITIVE_INFO_F32,
+                                TEXTURE_ADDRESS_UNIT, TRANSMIT, TRIANGLE, TRIANGLE_F32, Record,
+                                mip_level_count, mip_level_offset)
 from rchal.spec.registers import BLOCKS, CONFIG, CONTROL, MATERIAL, REGISTER_SPACE_BYTES, SIMX, \
     TEXWORD_FIELDS
 
@@ -122,6 +125,8 @@ class Shadow:
             for i in on.tolist():
                 w = words[i:i + 1]
                 lw, lh = int(_tex_field(w, "log_width")[0]), int(_tex_field(w, "log_height")[0])
+                if not (MIN_TEXTURE_LOG <= lw <= MAX_TEXTURE_LOG and MIN_TEXTURE_LOG <= lh <= MAX_TEXTURE_LOG):
+                    continue  # a bad texture word (the device ends the frame with error 7): no region
                 levels = mip_level_count(lw, lh) if int(_tex_field(w, "mipmap")[0]) else 1
                 base = tex_base + int(_tex_field(w, "address")[0]) * TEXTURE_ADDRESS_UNIT
                 size = 4 * mip_level_offset(levels, lw, lh)

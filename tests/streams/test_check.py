@@ -80,3 +80,21 @@ def first_config(path) -> dict:
         if tx.kind == fmt.REG_WRITE and tx.addr == CONFIG.offset():
             return CONFIG.unpack(tx.words())
     raise AssertionError("no CONFIG write")
+
+
+def test_a_texture_word_of_a_size_the_device_refuses_describes_no_region():
+    """Sizes outside 16..1024 texels (log 4..10) are a bad texture word to the device; the
+    shadow once computed a mip chain of -2 levels from log sizes 0 and raised TypeError
+    (found by the stream fuzzer). A valid word beside it still gives its texture region."""
+    from rcstream.shadow import Shadow
+    from rchal.spec.registers import MATERIAL
+    shadow = Shadow(1 << 20)
+    word = MATERIAL.field("texture_address")
+
+    def texword(log_w, log_h, address, mipmap=1):
+        return (1 << 31) | (mipmap << 30) | (log_h << 22) | (log_w << 18) | address
+
+    shadow.write_regs(MATERIAL.offset(0) + word.offset, np.array([texword(0, 1, 1)], np.uint32))
+    shadow.write_regs(MATERIAL.offset(1) + word.offset, np.array([texword(4, 5, 2, mipmap=0)], np.uint32))
+    textures = [r for r in shadow.regions() if r.name == "texture"]
+    assert [(r.base, r.size, r.texture) for r in textures] == [(2 * 0x1000, 4 * 16 * 32, (4, 5, 1))]
