@@ -1,0 +1,427 @@
+"""``dask://HOST:PORT`` and ``dask://local``: a pool of device models, one on each Dask worker.
+
+The URL opens several transports (one per board): ``dask://HOST:PORT`` uses the workers of
+an existing Dask scheduler (``?workers=N``: the first N by address; all by default),
+``dask://local?workers=N`` starts a ``distributed.LocalCluster`` of N worker processes bound
+to 127.0.0.1 only (no dashboard), closed with the last of its boards. ``?threads=T`` is the
+numba kernel threads of each worker's device. Dask's ``distributed`` is the optional extra
+``rcsdk[cluster]``; every worker needs this package installed, since the device model is
+built there by the ``rcsdk.devices`` factory (rchal never imports the model itself).
+
+Each board is a Dask *actor* (``DeviceActor``) pinned to its worker, not pinned state
+reached through tasks: an actor call goes from the client straight to the worker, one
+request and one answer (about 4 ms here under load against 23 ms for a task that finds the
+device in the worker's state through the scheduler: docs/cluster.md), and the worker runs a
+given actor's calls one at a time in its one actor thread, so the device sees the order the
+host wrote in. One board per worker: two actors on one worker would share that thread.
+
+A frame costs two round trips, not one per register block: register and memory writes are
+kept in a write-behind buffer and sent in one call with the next read, or when the write
+that sets CONTROL.start arrives. That call is sent without waiting for its answer (the
+device renders inside it), so the driver can start every board before it waits for any;
+the next call first collects it. Every answer also carries the register blocks a driver
+reads after a frame (``ANSWER_BLOCKS``: CONTROL, OPTION, REPORT, SIMX, 344 bytes), and a
+register read inside them with no write buffered since is answered from that copy: the
+model changes its registers only inside the calls that write them (it renders inside the
+write that starts the frame) and the worker runs one actor's calls one at a time, so the
+copy is what the device holds. So the HAL's wait for CONTROL.end (``wait_reg``), the error
+check and the counters cost nothing more than collecting the frame, and the framebuffer
+read is the second trip. A read sends back only the words or bytes asked for (a board's
+band of the framebuffer).
+
+Every call has a timeout (``?timeout=S``; a call that collects a frame adds the wait's own
+timeout). A worker that dies closes its connection, which fails the call at once: the board
+then raises ``TransportError`` naming its worker's address on that call and on every later
+one (a Dask nanny may restart the process, but the device and everything uploaded to it are
+gone: the driver decides whether to carry on without it).
+"""
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any, Mapping, Sequence
+from urllib.parse import urlsplit
+
+import numpy as np
+
+from ..link.host import WaitResult
+from ..options import Option, UrlError
+from ..registry import PRECISION, Scheme
+from ..spec.registers import CONTROL, OPTION, REPORT, SIMX
+from ..transport import DEFAULT_TIMEOUT, LinkTimeout, ProgressCallback, Transport, TransportError
+from .inproc import MEMORY_MIB, load_device_factory
+
+LOCAL = "local"
+"""The URL path that starts a LocalCluster instead of naming a scheduler."""
+LOCAL_HOST = "127.0.0.1"
+"""Where the local cluster's scheduler and workers listen: loopback only."""
+LOCAL_WORKERS = 2
+"""Workers (boards) of ``dask://local`` without ``?workers=``."""
+FLUSH_BYTES = 64 << 20
+"""Buffered write bytes past which the buffer is sent without waiting for a read."""
+CLOSE_TIMEOUT = 5.0
+"""Seconds closing the client and a local cluster may take."""
+START_WORD = (CONTROL.base + CONTROL.field("start").offset) // 4
+START_BIT = 1 << CONTROL.field("start").lsb
+ANSWER_BLOCKS = (CONTROL, OPTION, REPORT, SIMX)
+"""The register blocks every answer carries back: what a driver reads between frames."""
+_ANSWER_SPANS = tuple((b.offset(), b.dwords, sum(a.dwords for a in ANSWER_BLOCKS[:i]))
+                      for i, b in enumerate(ANSWER_BLOCKS))
+"""(byte address, words, index in the answer's copy) of each block of ANSWER_BLOCKS."""
+
+WORKERS = Option("workers", int, "boards: the local cluster's worker processes (default 2), or how many of "
+                 "the scheduler's workers to use (default all)", "N", minimum=1)
+THREADS = Option("threads", int, "numba kernel threads of each worker's device", "T", 1, minimum=1)
+TIMEOUT = Option("timeout", float, "seconds one call to a worker may take (connecting and starting "
+                 "workers too); a call that collects a frame adds the frame's wait", "S", DEFAULT_TIMEOUT,
+                 exclusive_minimum=0)
+
+
+# the worker side ------------------------------------------------------------------------------
+class DeviceActor:
+    """The device model on a Dask worker, built there by the ``rcsdk.devices`` factory.
+
+    ``apply`` is the one call a frame's traffic uses: the buffered writes in order, then at
+    most one read, answered with the words of ``ANSWER_BLOCKS``. The device's own exceptions
+    come back as ``("error", text, None)`` so that the host can tell them from a lost worker.
+    """
+
+    def __init__(self, threads: int, options: Mapping[str, Any]) -> None:
+        import numba
+
+        if threads > numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(f"threads={threads}: this worker's numba has {numba.config.NUMBA_NUM_THREADS} "
+                             f"threads at most (NUMBA_NUM_THREADS)")
+        self.threads = threads
+        self.device = load_device_factory()(**options)
+
+    def info(self) -> dict[str, int]:
+        """What the host keeps: the process (for tests that kill it) and the memory size."""
+        import os
+
+        return {"pid": os.getpid(), "mem_size": int(self.device.mem_size())}
+
+    def apply(self, writes: Sequence[tuple[str, int, np.ndarray]],
+              read: tuple[str, int, int] | None) -> tuple[str, Any, np.ndarray | None]:
+        """Apply ``writes`` (``("regs" | "mem", address, data)``), then answer ``read``
+        (``("regs", address, words)`` or ``("mem", address, bytes)``) with a copy of just that,
+        and the words of ``ANSWER_BLOCKS`` as they are then."""
+        import numba
+
+        try:
+            numba.set_num_threads(self.threads)  # per thread: the frame runs in this one
+            for kind, addr, data in writes:
+                if kind == "regs":
+                    self.device.reg_write(addr, data)
+                else:
+                    self.device.mem_write(addr, data)
+            value = None
+            if read is not None:
+                kind, addr, count = read
+                value = (np.array(self.device.reg_read(addr, count), dtype=np.uint32) if kind == "regs"
+                         else np.array(self.device.mem_read(addr, count), dtype=np.uint8))
+            blocks = np.concatenate([self.device.reg_read(addr, n) for addr, n, _ in _ANSWER_SPANS])
+            return "ok", value, blocks.astype(np.uint32)
+        except Exception as e:  # the device's own error, reported as such (not a lost worker)
+            return "error", f"{type(e).__name__}: {e}", None
+
+
+# the host side --------------------------------------------------------------------------------
+class _Pool:
+    """The Dask client the boards of one URL share, and the local cluster it started (if any);
+    closed when the last board is."""
+
+    def __init__(self, client: Any, cluster: Any | None) -> None:
+        self.client = client
+        self.cluster = cluster
+        self.users = 0
+        self._lock = threading.Lock()
+
+    def acquire(self) -> None:
+        with self._lock:
+            self.users += 1
+
+    def release(self) -> None:
+        with self._lock:
+            self.users -= 1
+            if self.users:
+                return
+        self.client.close(timeout=CLOSE_TIMEOUT)
+        if self.cluster is not None:
+            self.cluster.close(timeout=CLOSE_TIMEOUT)
+
+
+class DaskTransport(Transport):
+    """One board: a ``DeviceActor`` on the worker at ``worker``, with a write-behind buffer.
+
+    ``stats`` counts ``calls`` (round trips to the worker), ``writes`` (write calls buffered),
+    ``local_reads`` (register reads answered from the last answer's ``ANSWER_BLOCKS``),
+    ``bytes_out`` (write bytes sent) and ``bytes_in`` (bytes received: reads and blocks).
+    """
+
+    def __init__(self, pool: _Pool, actor_future: Any, worker: str, url: str, timeout: float) -> None:
+        self.pool = pool
+        self.worker = worker
+        self.url = url
+        self.timeout = timeout
+        self.stats = dict.fromkeys(("calls", "writes", "local_reads", "bytes_out", "bytes_in"), 0)
+        self._future = actor_future
+        self._actor = actor_future.result(timeout=timeout)
+        self._writes: list[tuple[str, int, np.ndarray]] = []
+        self._buffered = 0
+        self._in_flight: Any = None
+        self._blocks: np.ndarray | None = None
+        self._failed: TransportError | None = None
+        self._closed = False
+        self._lock = threading.Lock()
+        try:
+            info = self._actor.info().result(timeout=timeout)
+        except Exception as e:
+            raise self._lost(e, "asking for the device's memory size", timeout) from e
+        self.pid = int(info["pid"])
+        self._mem_size = int(info["mem_size"])
+        pool.acquire()
+
+    @property
+    def name(self) -> str:
+        """The board as errors name it: its worker's address."""
+        return f"dask board on worker {self.worker} ({self.url})"
+
+    # Transport
+    def read_regs(self, addr: int, count: int) -> np.ndarray:
+        out = self._round_trip(("regs", addr, count))
+        if out.shape != (count,):
+            raise TransportError(f"{self.name}: {count} register words asked at {addr:#x}, {out.size} answered")
+        return out
+
+    def write_regs(self, addr: int, words: np.ndarray) -> None:
+        data = np.array(words, dtype=np.uint32).reshape(-1)
+        first = addr // 4
+        starts = first <= START_WORD < first + data.size and bool(data[START_WORD - first] & START_BIT)
+        with self._lock:
+            self._queue("regs", addr, data)
+            if starts:
+                self._send_frame()
+
+    def read_mem(self, addr: int, nbytes: int, progress: ProgressCallback | None = None) -> np.ndarray:
+        out = self._round_trip(("mem", addr, nbytes))
+        if out.shape != (nbytes,):
+            raise TransportError(f"{self.name}: {nbytes} memory bytes asked at {addr:#x}, {out.size} answered")
+        if progress:
+            progress(nbytes, nbytes)
+        return out
+
+    def write_mem(self, addr: int, data: np.ndarray, progress: ProgressCallback | None = None) -> None:
+        raw = np.array(np.frombuffer(memoryview(data).cast("B"), dtype=np.uint8))  # the buffer owns a copy
+        with self._lock:
+            self._queue("mem", addr, raw)
+            if self._buffered > FLUSH_BYTES:
+                self._call(None, 0.0)
+        if progress:
+            progress(raw.size, raw.size)
+
+    def mem_size(self) -> int:
+        return self._mem_size
+
+    def wait_reg(self, addr: int, mask: int, value: int, timeout: float) -> WaitResult:
+        """Collect the frame in flight (at most ``timeout`` + the call timeout), then read the word
+        (from the answer's blocks for CONTROL.end: no further trip).
+
+        The model renders inside the call that starts the frame and this board's calls run
+        one at a time, so the word read then is final: not reached means it never will be.
+        """
+        t0 = time.monotonic()
+        word = int(self._round_trip(("regs", addr, 1), timeout)[0])
+        return WaitResult((word & mask) == value, word, time.monotonic() - t0)
+
+    def close(self) -> None:
+        """Drop the device (the actor) and, with the last board of the URL, the client and cluster."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            self._writes.clear()
+            self._in_flight = self._blocks = None
+        try:
+            self.pool.client.cancel(self._future)
+        finally:
+            self.pool.release()
+
+    # the buffer and the calls
+    def _queue(self, kind: str, addr: int, data: np.ndarray) -> None:
+        self._check_usable()
+        self._blocks = None
+        self._writes.append((kind, addr, data))
+        self._buffered += data.nbytes
+        self.stats["writes"] += 1
+
+    def _round_trip(self, read: tuple[str, int, int], wait: float = 0.0) -> np.ndarray:
+        with self._lock:
+            return self._call(read, wait)
+
+    def _send_frame(self) -> None:
+        """Send the buffer (ending with the CONTROL write that starts the frame) without waiting."""
+        self._in_flight = self._send(None, "starting a frame")
+
+    def _call(self, read: tuple[str, int, int] | None, wait: float) -> Any:
+        """Collect the frame in flight, then answer ``read`` from the last answer's blocks if it
+        can, else send the buffer with ``read`` and return its answer."""
+        self._check_usable()
+        if self._in_flight is not None:
+            future, self._in_flight = self._in_flight, None
+            self._answer(future, wait + self.timeout, "rendering a frame")
+        if read is not None and read[0] == "regs":
+            local = self._from_blocks(read[1], read[2])
+            if local is not None:
+                return local
+        what = "sending writes" if read is None else f"reading {read[2]} {read[0]} at {read[1]:#x}"
+        return self._answer(self._send(read, what), self.timeout, what)
+
+    def _send(self, read: tuple[str, int, int] | None, what: str) -> Any:
+        """Send the buffered writes and ``read`` in one actor call; its future."""
+        writes, self._writes = self._writes, []
+        self.stats["calls"] += 1
+        self.stats["bytes_out"] += self._buffered
+        self._buffered = 0
+        try:
+            return self._actor.apply(writes, read)
+        except Exception as e:  # Dask already knows the worker is lost
+            raise self._lost(e, what, self.timeout) from e
+
+    def _answer(self, future: Any, timeout: float, what: str) -> Any:
+        """The answer of an ``apply`` call (its read's array, or None)."""
+        try:
+            status, value, blocks = future.result(timeout=timeout)
+        except Exception as e:
+            raise self._lost(e, what, timeout) from e
+        if status != "ok":
+            raise TransportError(f"{self.name}: the device failed {what}: {value}")
+        if not self._writes:  # else the device no longer holds these words
+            self._blocks = blocks
+        self.stats["bytes_in"] += blocks.nbytes + (0 if value is None else value.nbytes)
+        return value
+
+    def _from_blocks(self, addr: int, count: int) -> np.ndarray | None:
+        """``count`` words at ``addr`` from the last answer's blocks, if they lie in one of them."""
+        if self._blocks is None or addr % 4:
+            return None
+        for base, words, at in _ANSWER_SPANS:
+            if base <= addr and addr + 4 * count <= base + 4 * words:
+                self.stats["local_reads"] += 1
+                first = at + (addr - base) // 4
+                return self._blocks[first:first + count].copy()
+        return None
+
+    def _lost(self, e: Exception, what: str, timeout: float) -> TransportError:
+        """The error of a call that got no answer; the board stays failed from now on."""
+        if isinstance(e, TimeoutError):
+            self._failed = LinkTimeout(f"{self.name}: no answer {what} within {timeout:.3g} s")
+        else:  # OSError, CommClosedError, "Worker holding Actor was lost"
+            self._failed = TransportError(f"{self.name}: the worker is gone ({what}): {type(e).__name__}: {e}")
+        return self._failed
+
+    def _check_usable(self) -> None:
+        if self._closed:
+            raise TransportError(f"{self.name}: the board is closed")
+        if self._failed is not None:
+            raise type(self._failed)(f"{self._failed} (the board failed earlier and stays unusable)")
+
+
+# the URL --------------------------------------------------------------------------------------
+def scheduler_address(rest: str) -> str:
+    """``rest`` if it is ``HOST:PORT`` (Dask adds its default scheme, ``tcp`` or ``tls``)."""
+    parts = urlsplit("//" + rest)
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if not parts.hostname or port is None or parts.path:
+        raise UrlError("expected dask://HOST:PORT (a Dask scheduler) or dask://local")
+    return rest
+
+
+def _distributed(url: str) -> Any:
+    try:
+        import distributed
+    except ImportError as e:
+        raise TransportError(f"{url}: Dask's distributed is not installed ({e}); "
+                             f"pip install 'rcsdk[cluster]'") from None
+    return distributed
+
+
+def open_dask(url: str, rest: str, options: Mapping[str, Any]) -> list[DaskTransport]:
+    """The boards of a Dask pool: one ``DaskTransport`` per worker used."""
+    address = None if rest == LOCAL else scheduler_address(rest)
+    distributed = _distributed(url)
+    timeout = float(options.get(TIMEOUT.name, DEFAULT_TIMEOUT))
+    wanted = options.get(WORKERS.name)
+    if address is None:
+        cluster = distributed.LocalCluster(
+            n_workers=wanted or LOCAL_WORKERS, threads_per_worker=1, processes=True, host=LOCAL_HOST,
+            dashboard_address=None, worker_dashboard_address=None)
+        try:
+            client = distributed.Client(cluster, timeout=timeout)
+        except BaseException:
+            cluster.close(timeout=CLOSE_TIMEOUT)
+            raise
+        pool = _Pool(client, cluster)
+    else:
+        try:
+            client = distributed.Client(address, timeout=timeout)
+        except (OSError, TimeoutError) as e:
+            raise TransportError(f"{url}: no Dask scheduler reachable at {address} ({e}); start one with "
+                                 f"dask scheduler --host HOST --port PORT") from e
+        pool = _Pool(client, None)
+    pool.acquire()  # held while the boards start, so that a board's close cannot close the pool
+    boards: list[DaskTransport] = []
+    futures: list[Any] = []
+    try:
+        workers = _workers(client, wanted, timeout, url)
+        device_options = {o.name: options[o.name] for o in (PRECISION, MEMORY_MIB) if o.name in options}
+        threads = int(options.get(THREADS.name, THREADS.default))
+        futures = [client.submit(DeviceActor, threads, device_options, actor=True, workers=[w],
+                                 allow_other_workers=False, pure=False) for w in workers]
+        for worker, future in zip(workers, futures):
+            boards.append(_start_board(pool, future, worker, url, timeout))
+    except BaseException:
+        for board in boards:
+            board.close()
+        client.cancel(futures)
+        raise
+    finally:
+        pool.release()
+    return boards
+
+
+def _start_board(pool: _Pool, future: Any, worker: str, url: str, timeout: float) -> DaskTransport:
+    """The board whose actor ``future`` is starting on ``worker``; errors name the worker."""
+    try:
+        return DaskTransport(pool, future, worker, url, timeout)
+    except TransportError:
+        raise
+    except TimeoutError as e:
+        raise LinkTimeout(f"{url}: the device on worker {worker} did not start within {timeout:.3g} s") from e
+    except Exception as e:
+        raise TransportError(f"{url}: the device on worker {worker} did not start: {type(e).__name__}: {e} "
+                             f"(is rcsdk installed on every worker?)") from e
+
+
+def _workers(client: Any, wanted: int | None, timeout: float, url: str) -> list[str]:
+    """The addresses of the workers to use: ``wanted`` of them (waiting up to ``timeout``), or all."""
+    if wanted is not None:
+        try:
+            client.wait_for_workers(wanted, timeout=timeout)
+        except TimeoutError:
+            have = len(client.scheduler_info()["workers"])
+            raise TransportError(f"{url}: {wanted} workers asked, the scheduler has {have} after "
+                                 f"{timeout:.3g} s") from None
+    workers = sorted(client.scheduler_info()["workers"])
+    if not workers:
+        raise TransportError(f"{url}: the scheduler has no workers (start some with dask worker ADDRESS)")
+    return workers[:wanted] if wanted is not None else workers
+
+
+SCHEME = Scheme("dask", "dask://HOST:PORT|local",
+                "device models on Dask workers, one board per worker (`local`: a loopback LocalCluster; "
+                "pip install rcsdk[cluster]; docs/cluster.md)",
+                open_dask, options=(WORKERS, THREADS, MEMORY_MIB, TIMEOUT))
