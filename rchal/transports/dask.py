@@ -3,8 +3,8 @@
 The URL opens several transports (one per board): ``dask://HOST:PORT`` uses the workers of
 an existing Dask scheduler (``?workers=N``: the first N by address; all by default),
 ``dask://local?workers=N`` starts a ``distributed.LocalCluster`` of N worker processes bound
-to 127.0.0.1 only (no dashboard), closed with the last of its boards. ``?threads=T`` is the
-numba kernel threads of each worker's device. Dask's ``distributed`` is the optional extra
+to 127.0.0.1 only (its scheduler's HTTP routes too, on a free port), closed with the last of
+its boards. ``?threads=T`` is the numba kernel threads of each worker's device. Dask's ``distributed`` is the optional extra
 ``rcsdk[cluster]``; every worker needs this package installed, since the device model is
 built there by the ``rcsdk.devices`` factory (rchal never imports the model itself).
 
@@ -358,7 +358,7 @@ def open_dask(url: str, rest: str, options: Mapping[str, Any]) -> list[DaskTrans
     if address is None:
         cluster = distributed.LocalCluster(
             n_workers=wanted or LOCAL_WORKERS, threads_per_worker=1, processes=True, host=LOCAL_HOST,
-            dashboard_address=None, worker_dashboard_address=None)
+            dashboard_address=f"{LOCAL_HOST}:0", worker_dashboard_address=None)
         try:
             client = distributed.Client(cluster, timeout=timeout)
         except BaseException:
@@ -421,7 +421,7 @@ def _workers(client: Any, wanted: int | None, timeout: float, url: str) -> list[
     return workers[:wanted] if wanted is not None else workers
 
 
-SCHEME = Scheme("dask", "dask://HOST:PORT|local",
-                "device models on Dask workers, one board per worker (`local`: a loopback LocalCluster; "
-                "pip install rcsdk[cluster]; docs/cluster.md)",
-                open_dask, options=(WORKERS, THREADS, MEMORY_MIB, TIMEOUT))
+SCHEME = Scheme("dask", "dask://HOST:PORT",
+                "device models on the workers of a Dask scheduler, one board per worker; `dask://local` "
+                "starts a LocalCluster on 127.0.0.1 (pip install rcsdk[cluster]; docs/cluster.md)",
+                open_dask, options=(WORKERS, THREADS, MEMORY_MIB, TIMEOUT), opens_many=True)
