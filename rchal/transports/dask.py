@@ -4,9 +4,10 @@ The URL opens several transports (one per board): ``dask://HOST:PORT`` uses the 
 an existing Dask scheduler (``?workers=N``: the first N by address; all by default),
 ``dask://local?workers=N`` starts a ``distributed.LocalCluster`` of N worker processes bound
 to 127.0.0.1 only (its scheduler's HTTP routes too, on a free port), closed with the last of
-its boards. ``?threads=T`` is the numba kernel threads of each worker's device. Dask's ``distributed`` is the optional extra
-``rcsdk[cluster]``; every worker needs this package installed, since the device model is
-built there by the ``rcsdk.devices`` factory (rchal never imports the model itself).
+its boards. ``?threads=T`` is the numba kernel threads of each worker's device. Dask's
+``distributed`` is the optional extra ``rcsdk[cluster]``; every worker needs this package
+installed, since the device model is built there by the ``rcsdk.devices`` factory (rchal
+never imports the model itself).
 
 Each board is a Dask *actor* (``DeviceActor``) pinned to its worker, not pinned state
 reached through tasks: an actor call goes from the client straight to the worker, one
@@ -212,7 +213,8 @@ class DaskTransport(Transport):
         return out
 
     def write_mem(self, addr: int, data: np.ndarray, progress: ProgressCallback | None = None) -> None:
-        raw = np.array(np.frombuffer(memoryview(data).cast("B"), dtype=np.uint8))  # the buffer owns a copy
+        raw = (np.frombuffer(data, dtype=np.uint8) if isinstance(data, (bytes, bytearray, memoryview))
+               else np.ascontiguousarray(data).view(np.uint8).reshape(-1)).copy()  # the buffer owns a copy
         with self._lock:
             self._queue("mem", addr, raw)
             if self._buffered > FLUSH_BYTES:
