@@ -372,7 +372,8 @@ def open_dask(url: str, rest: str, options: Mapping[str, Any]) -> list[DaskTrans
             client = distributed.Client(address, timeout=timeout)
         except (OSError, TimeoutError) as e:
             raise TransportError(f"{url}: no Dask scheduler reachable at {address} ({e}); start one with "
-                                 f"dask scheduler --host HOST --port PORT") from e
+                                 f"dask scheduler --host HOST --port PORT (a TLS scheduler needs Dask's TLS "
+                                 f"settings: docs/cluster.md)") from e
         pool = _Pool(client, None)
     pool.acquire()  # held while the boards start, so that a board's close cannot close the pool
     boards: list[DaskTransport] = []
@@ -404,8 +405,9 @@ def _start_board(pool: _Pool, future: Any, worker: str, url: str, timeout: float
     except TimeoutError as e:
         raise LinkTimeout(f"{url}: the device on worker {worker} did not start within {timeout:.3g} s") from e
     except Exception as e:
-        raise TransportError(f"{url}: the device on worker {worker} did not start: {type(e).__name__}: {e} "
-                             f"(is rcsdk installed on every worker?)") from e
+        hint = " (is rcsdk installed on every worker?)" if isinstance(e, ImportError) else ""
+        raise TransportError(f"{url}: the device on worker {worker} did not start: {type(e).__name__}: "
+                             f"{e}{hint}") from e
 
 
 def _workers(client: Any, wanted: int | None, timeout: float, url: str) -> list[str]:

@@ -216,6 +216,13 @@ def test_an_existing_scheduler_by_address(pool: list[DaskTransport]) -> None:
 
 
 @pytest.mark.e2e
+def test_more_threads_than_the_worker_has_fail_the_start_naming_it(pool: list[DaskTransport]) -> None:
+    host_port = pool[0].pool.client.scheduler.address.removeprefix("tcp://")
+    with pytest.raises(TransportError, match=r"did not start: ValueError: threads=999: this worker's numba has"):
+        _boards(f"dask://{host_port}?workers=1&threads=999&timeout=60")
+
+
+@pytest.mark.e2e
 def test_a_killed_worker_fails_its_frame_within_2_s_naming_it() -> None:
     boards = _boards("dask://local?workers=2&threads=1&timeout=60")
     try:
