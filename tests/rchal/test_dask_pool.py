@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
 import sys
 import threading
 import time
@@ -56,6 +57,12 @@ def test_bad_urls_are_url_errors_listing_the_forms(url: str, says: str) -> None:
 def test_open_transport_refuses_a_pool() -> None:
     with pytest.raises(UrlError, match="open_transports"):
         open_transport("dask://local")
+
+
+def test_the_scheme_module_does_not_import_distributed() -> None:
+    # every URL error lists every scheme's form, loading its module: without the extra too
+    code = "import sys, rchal.transports.dask; assert 'distributed' not in sys.modules, 'imported'"
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
 
 
 def test_without_distributed_the_error_says_what_to_install(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -25,7 +25,8 @@ def test_an_unknown_inproc_option_is_a_value_error_naming_it_and_the_accepted_on
     text = str(err.value)
     assert "unknown option 'bogus' for inproc://" in text
     assert "accepted options: memory_mib, clock_mhz, threads, precision" in text
-    assert "accepted forms: inproc://" in text and "socket://HOST:PORT" in text
+    forms = text.partition("accepted forms: ")[2]
+    assert "inproc://" in forms and "socket://HOST:PORT" in forms
 
 
 @pytest.mark.parametrize("url, accepted", [
@@ -54,10 +55,11 @@ def test_a_value_out_of_its_declared_range_is_refused_with_the_range(url: str, m
 
 
 # the installed schemes ----------------------------------------------------------------------
-def test_the_installed_registry_holds_the_five_schemes_with_their_forms() -> None:
+def test_the_installed_registry_holds_the_six_schemes_with_their_forms() -> None:
     registry = default_registry()
-    assert registry.names == ("inproc", "serial", "socket", "usb", "usbsim")
+    assert registry.names == ("dask", "inproc", "serial", "socket", "usb", "usbsim")
     assert [s.full_form for s in registry.schemes()] == [
+        "dask://HOST:PORT[?workers=N&threads=T&memory_mib=N&timeout=S]",
         "inproc://[?memory_mib=N&clock_mhz=MHZ&threads=N]", "serial://PATH[?baud=N]",
         "socket://HOST:PORT[?token=SECRET]", "usb://VID:PID", "usbsim://PATH"]
     assert registry.forms_text().endswith(
