@@ -27,7 +27,7 @@ PINNED = "rcsdk_pinned_board"
 def _pin() -> None:
     from distributed import get_worker
 
-    setattr(get_worker(), PINNED, DeviceActor(1, {}))
+    setattr(get_worker(), PINNED, DeviceActor({}))
 
 
 def _pinned_read() -> object:
@@ -54,7 +54,7 @@ def main() -> None:
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address="127.0.0.1:0") as cluster, Client(cluster) as client:
         [worker] = client.scheduler_info()["workers"]
-        actor = client.submit(DeviceActor, 1, {}, actor=True, workers=[worker]).result()
+        actor = client.submit(DeviceActor, {}, actor=True, workers=[worker]).result()
         client.submit(_pin, workers=[worker], pure=False).result()
         read = ("regs", CONTROL.offset(), 1)
         upload = [("mem", 0, np.zeros(1 << 20, np.uint8))]

@@ -4,10 +4,11 @@ The URL opens several transports (one per board): ``dask://HOST:PORT`` uses the 
 an existing Dask scheduler (``?workers=N``: the first N by address; all by default),
 ``dask://local?workers=N`` starts a ``distributed.LocalCluster`` of N worker processes bound
 to 127.0.0.1 only (its scheduler's HTTP routes too, on a free port), closed with the last of
-its boards. ``?threads=T`` is the numba kernel threads of each worker's device. Dask's
-``distributed`` is the optional extra ``rcsdk[cluster]``; every worker needs this package
-installed, since the device model is built there by the ``rcsdk.devices`` factory (rchal
-never imports the model itself).
+its boards. The device options are ``inproc://``'s (``memory_mib``, ``clock_mhz``,
+``threads``: the numba kernel threads of each worker's device), passed to the device factory
+on the worker. Dask's ``distributed`` is the optional extra ``rcsdk[cluster]``; every worker
+needs this package installed, since the device model is built there by the ``rcsdk.devices``
+factory (rchal never imports the model itself).
 
 Each board is a Dask *actor* (``DeviceActor``) pinned to its worker, not pinned state
 reached through tasks: an actor call goes from the client straight to the worker, one
@@ -47,10 +48,10 @@ import numpy as np
 
 from ..link.host import WaitResult
 from ..options import Option, UrlError
-from ..registry import PRECISION, Scheme
+from ..registry import Scheme
 from ..spec.registers import CONTROL, OPTION, REPORT, SIMX
 from ..transport import DEFAULT_TIMEOUT, LinkTimeout, ProgressCallback, Transport, TransportError
-from .inproc import MEMORY_MIB, load_device_factory
+from .inproc import CLOCK_MHZ, DEVICE_OPTIONS, MEMORY_MIB, THREADS, load_device_factory
 
 LOCAL = "local"
 """The URL path that starts a LocalCluster instead of naming a scheduler."""
@@ -72,7 +73,6 @@ _ANSWER_SPANS = tuple((b.offset(), b.dwords, sum(a.dwords for a in ANSWER_BLOCKS
 
 WORKERS = Option("workers", int, "boards: the local cluster's worker processes (default 2), or how many of "
                  "the scheduler's workers to use (default all)", "N", minimum=1)
-THREADS = Option("threads", int, "numba kernel threads of each worker's device", "T", 1, minimum=1)
 TIMEOUT = Option("timeout", float, "seconds one call to a worker may take (connecting and starting "
                  "workers too); a call that collects a frame adds the frame's wait", "S", DEFAULT_TIMEOUT,
                  exclusive_minimum=0)
@@ -87,14 +87,8 @@ class DeviceActor:
     come back as ``("error", text, None)`` so that the host can tell them from a lost worker.
     """
 
-    def __init__(self, threads: int, options: Mapping[str, Any]) -> None:
-        import numba
-
-        if threads > numba.config.NUMBA_NUM_THREADS:
-            raise ValueError(f"threads={threads}: this worker's numba has {numba.config.NUMBA_NUM_THREADS} "
-                             f"threads at most (NUMBA_NUM_THREADS)")
-        self.threads = threads
-        self.device = load_device_factory()(**options)
+    def __init__(self, options: Mapping[str, Any]) -> None:
+        self.device = load_device_factory()(**options)  # it sets its kernel threads in each frame
 
     def info(self) -> dict[str, int]:
         """What the host keeps: the process (for tests that kill it) and the memory size."""
@@ -107,10 +101,7 @@ class DeviceActor:
         """Apply ``writes`` (``("regs" | "mem", address, data)``), then answer ``read``
         (``("regs", address, words)`` or ``("mem", address, bytes)``) with a copy of just that,
         and the words of ``ANSWER_BLOCKS`` as they are then."""
-        import numba
-
         try:
-            numba.set_num_threads(self.threads)  # per thread: the frame runs in this one
             for kind, addr, data in writes:
                 if kind == "regs":
                     self.device.reg_write(addr, data)
@@ -380,9 +371,8 @@ def open_dask(url: str, rest: str, options: Mapping[str, Any]) -> list[DaskTrans
     futures: list[Any] = []
     try:
         workers = _workers(client, wanted, timeout, url)
-        device_options = {o.name: options[o.name] for o in (PRECISION, MEMORY_MIB) if o.name in options}
-        threads = int(options.get(THREADS.name, THREADS.default))
-        futures = [client.submit(DeviceActor, threads, device_options, actor=True, workers=[w],
+        device_options = {o.name: options[o.name] for o in DEVICE_OPTIONS if o.name in options}
+        futures = [client.submit(DeviceActor, device_options, actor=True, workers=[w],
                                  allow_other_workers=False, pure=False) for w in workers]
         for worker, future in zip(workers, futures):
             boards.append(_start_board(pool, future, worker, url, timeout))
@@ -428,4 +418,4 @@ def _workers(client: Any, wanted: int | None, timeout: float, url: str) -> list[
 SCHEME = Scheme("dask", "dask://HOST:PORT",
                 "device models on the workers of a Dask scheduler, one board per worker; `dask://local` "
                 "starts a LocalCluster on 127.0.0.1 (pip install rcsdk[cluster]; docs/cluster.md)",
-                open_dask, options=(WORKERS, THREADS, MEMORY_MIB, TIMEOUT), opens_many=True)
+                open_dask, options=(WORKERS, TIMEOUT, MEMORY_MIB, CLOCK_MHZ, THREADS), opens_many=True)

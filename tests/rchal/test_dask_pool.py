@@ -145,7 +145,9 @@ def test_frames_equal_inproc_bit_for_bit(pool: list[DaskTransport]) -> None:
     for f in range(2):
         want, got = (d.render(dynamic(f)) for d in drivers)
         assert np.array_equal(got, want), f"frame {f}: {np.count_nonzero((got != want).any(-1))} pixels differ"
-        reports = [{k: v for k, v in d.report().items() if k != "frame_count"} for d in drivers]
+        # tick_count: the pool's devices have threads=1, so they report their measured time
+        reports = [{k: v for k, v in d.report().items() if k not in ("frame_count", "tick_count")}
+                   for d in drivers]
         assert reports[1] == reports[0]
 
 
@@ -225,7 +227,7 @@ def test_an_existing_scheduler_by_address(pool: list[DaskTransport]) -> None:
 @pytest.mark.e2e
 def test_more_threads_than_the_worker_has_fail_the_start_naming_it(pool: list[DaskTransport]) -> None:
     host_port = pool[0].pool.client.scheduler.address.removeprefix("tcp://")
-    with pytest.raises(TransportError, match=r"did not start: ValueError: threads=999: this worker's numba has"):
+    with pytest.raises(TransportError, match=r"did not start: ValueError: threads=999: expected 1\.\."):
         _boards(f"dask://{host_port}?workers=1&threads=999&timeout=60")
 
 

@@ -59,7 +59,7 @@ def test_the_installed_registry_holds_the_six_schemes_with_their_forms() -> None
     registry = default_registry()
     assert registry.names == ("dask", "inproc", "serial", "socket", "usb", "usbsim")
     assert [s.full_form for s in registry.schemes()] == [
-        "dask://HOST:PORT[?workers=N&threads=T&memory_mib=N&timeout=S]",
+        "dask://HOST:PORT[?workers=N&timeout=S&memory_mib=N&clock_mhz=MHZ&threads=N]",
         "inproc://[?memory_mib=N&clock_mhz=MHZ&threads=N]", "serial://PATH[?baud=N]",
         "socket://HOST:PORT[?token=SECRET]", "usb://VID:PID", "usbsim://PATH"]
     assert registry.forms_text().endswith(
