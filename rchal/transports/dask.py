@@ -145,6 +145,8 @@ class _Pool:
 
 class DaskTransport(Transport):
     """One board: a ``DeviceActor`` on the worker at ``worker``, with a write-behind buffer.
+    Its ``url`` is the pool's with the worker as fragment (``dask://local#tcp://127.0.0.1:40159``),
+    so that the boards of one URL are told apart wherever a transport is named.
 
     ``stats`` counts ``calls`` (round trips to the worker), ``writes`` (write calls buffered),
     ``local_reads`` (register reads answered from the last answer's ``ANSWER_BLOCKS``),
@@ -154,7 +156,8 @@ class DaskTransport(Transport):
     def __init__(self, pool: _Pool, actor_future: Any, worker: str, url: str, timeout: float) -> None:
         self.pool = pool
         self.worker = worker
-        self.url = url
+        self.pool_url = url
+        self.url = f"{url}#{worker}"
         self.timeout = timeout
         self.stats = dict.fromkeys(("calls", "writes", "local_reads", "bytes_out", "bytes_in"), 0)
         self._future = actor_future
@@ -177,7 +180,7 @@ class DaskTransport(Transport):
     @property
     def name(self) -> str:
         """The board as errors name it: its worker's address."""
-        return f"dask board on worker {self.worker} ({self.url})"
+        return f"dask board on worker {self.worker} ({self.pool_url})"
 
     # Transport
     def read_regs(self, addr: int, count: int) -> np.ndarray:

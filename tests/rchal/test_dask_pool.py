@@ -19,6 +19,7 @@ import time
 import numpy as np
 import pytest
 
+from rcddk.boards import BoardLost
 from rcddk.driver import Driver
 from rchal.hal import Hal
 from rchal.options import UrlError
@@ -232,30 +233,46 @@ def test_more_threads_than_the_worker_has_fail_the_start_naming_it(pool: list[Da
 
 
 @pytest.mark.e2e
+def test_two_dask_boards_render_one_boards_image(pool: list[DaskTransport]) -> None:
+    # the driver's split (rcddk.boards) over the pool; not closed: the module's boards stay open
+    one, two = Driver(Hal(InprocTransport()), 64, 48), Driver([Hal(b) for b in pool], 64, 48)
+    for d in (one, two):
+        setup_scene(d, rings=10)
+    assert [c.name for c in two.boards.cards] == [f"board {i} (dask://local?workers=2&threads=1&timeout=60"
+                                                  f"#{b.worker})" for i, b in enumerate(pool)]
+    for f in range(3):
+        want, got = one.render(dynamic(f)), two.render(dynamic(f))
+        assert np.array_equal(got, want), f"frame {f}: {np.count_nonzero((got != want).any(-1))} pixels differ"
+    assert sum(c.blocks for c in two.board_figures.cards) == 48 // 16
+
+
+@pytest.mark.e2e
 def test_a_killed_worker_fails_its_frame_within_2_s_naming_it() -> None:
+    """Two Dask boards behind one driver; one worker process killed during the frames."""
     boards = _boards("dask://local?workers=2&threads=1&timeout=60")
+    driver = Driver([Hal(b) for b in boards], 160, 128)
+    one = Driver(Hal(InprocTransport()), 160, 128)
     try:
-        drivers = [Driver(Hal(b), 160, 120) for b in boards]
-        for d in drivers:
+        for d in (driver, one):
             setup_scene(d, rings=16)
-            d.render()
+        driver.render()
         victim = boards[0]
         killer = threading.Timer(0.05, os.kill, (victim.pid, signal.SIGKILL))
         t0 = time.monotonic()
         killer.start()
-        with pytest.raises(TransportError) as e:
-            for _ in range(100):  # the kill lands during one of these frames
-                drivers[0].render()
+        with pytest.raises(BoardLost) as e:
+            for _ in range(200):  # the kill lands during one of these frames
+                driver.render()
         assert time.monotonic() - t0 < 0.05 + KILL_DEADLINE
-        assert victim.worker in str(e.value)
+        assert victim.worker in str(e.value) and "the worker is gone" in str(e.value)
         t1 = time.monotonic()
         with pytest.raises(TransportError, match=victim.worker):
-            drivers[0].render()
+            victim.read_regs(CONTROL.offset(), 1)
         assert time.monotonic() - t1 < KILL_DEADLINE, "a failed board fails at once"
-        image = drivers[1].render()  # the other board carries on
-        assert image.shape == (120, 160, 3) and image.any()
+        image = driver.render()  # the next frame: on the board left, nothing uploaded again
+        assert [c.hal.transport for c in driver.boards.cards] == [boards[1]]
+        assert np.array_equal(image, one.render())
     finally:
         t2 = time.monotonic()
-        for b in boards:
-            b.close()
+        driver.close()
     assert time.monotonic() - t2 < 10.0
