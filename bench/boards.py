@@ -10,6 +10,8 @@ Device lists (a table row each), against one in-process board of 1 thread:
 * 1 board of 2 threads (the peer the target names: 2 boards within 10 % of it);
 * 2 and 4 in-process boards of 1 thread each;
 * 2 device servers over socket:// (``serve --threads 1``), started by this script;
+* 2 Dask workers of 1 thread each (``dask://local?workers=2&threads=1``, a LocalCluster on
+  127.0.0.1 started for each scene), when Dask's distributed is installed (``rcsdk[cluster]``);
 * any ``--device LABEL=URLS`` (a comma-separated list, e.g. a Dask pool's
   ``dask://local?workers=2&threads=1``), after those: the hook for other device lists.
 Columns: the median frame of the last frames (the split has settled by then), its speed-up
@@ -30,6 +32,7 @@ printed with each table; ratios within one run are what count.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import math
 import os
 import statistics
@@ -165,6 +168,10 @@ def device_lists(extra: list[str]) -> list[tuple[str, str | Callable[[], Servers
         ("4 boards, 1 thread each", ",".join([ONE] * 4)),
         ("2 servers (socket://), 1 thread each", lambda: Servers(2, "--threads", "1")),
     ]
+    if importlib.util.find_spec("distributed") is not None:
+        rows.append(("2 Dask workers (dask://local), 1 thread each", "dask://local?workers=2&threads=1"))
+    else:
+        print("no Dask row: Dask's distributed is not installed (pip install 'rcsdk[cluster]')", file=sys.stderr)
     for item in extra:
         label, sep, urls = item.partition("=")
         if not sep or not urls:
