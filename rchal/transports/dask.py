@@ -12,10 +12,10 @@ factory (rchal never imports the model itself).
 
 Each board is a Dask *actor* (``DeviceActor``) pinned to its worker, not pinned state
 reached through tasks: an actor call goes from the client straight to the worker, one
-request and one answer (about 4 ms here under load against 23 ms for a task that finds the
-device in the worker's state through the scheduler: docs/cluster.md), and the worker runs a
-given actor's calls one at a time in its one actor thread, so the device sees the order the
-host wrote in. One board per worker: two actors on one worker would share that thread.
+request and one answer, several times faster than a task that finds the device in the
+worker's state through the scheduler (docs/cluster.md, ``bench/dask_calls.py``), and the
+worker runs a given actor's calls one at a time in its one actor thread, so the device sees
+the order the host wrote in. One board per worker: two actors on one worker would share that thread.
 
 A frame costs two round trips, not one per register block: register and memory writes are
 kept in a write-behind buffer and sent in one call with the next read, or when the write
