@@ -80,8 +80,21 @@ def _boards(url: str) -> list[DaskTransport]:
     return boards  # type: ignore[return-value]
 
 
+def _listening(pid: int) -> set[tuple[str, int]]:
+    """The (address, port) of every socket process ``pid`` listens on."""
+    import psutil  # a dependency of distributed
+
+    return {tuple(c.laddr) for c in psutil.Process(pid).net_connections("inet") if c.status == psutil.CONN_LISTEN}
+
+
+LISTENING_BEFORE: set[tuple[str, int]] = set()
+"""This process's listening sockets before the module's cluster started (other tests' servers)."""
+
+
 @pytest.fixture(scope="module")
 def pool():
+    pytest.importorskip("distributed", reason="dask:// needs Dask's distributed: pip install rcsdk[cluster]")
+    LISTENING_BEFORE.update(_listening(os.getpid()))
     boards = _boards("dask://local?workers=2&threads=1&timeout=60")
     cluster = boards[0].pool.cluster
     yield boards
@@ -127,15 +140,14 @@ def _in_answer_blocks(addr: int, count: int) -> bool:
 
 @pytest.mark.e2e
 def test_local_cluster_listens_on_loopback_only(pool: list[DaskTransport]) -> None:
-    psutil = pytest.importorskip("psutil")  # a dependency of distributed
     client = pool[0].pool.client
     info = client.scheduler_info()
     addresses = [info["address"]] + [a for w, v in info["workers"].items() for a in (w, v["nanny"])]
     assert all(a.startswith("tcp://127.0.0.1:") for a in addresses), addresses
     # the scheduler (its HTTP routes too) and the nannies live in this process, the workers in theirs
-    for pid in [os.getpid()] + [b.pid for b in pool]:
-        listening = [c.laddr for c in psutil.Process(pid).net_connections("inet") if c.status == psutil.CONN_LISTEN]
-        assert listening and all(ip == "127.0.0.1" for ip, _ in listening), (pid, listening)
+    opened = [_listening(os.getpid()) - LISTENING_BEFORE] + [_listening(b.pid) for b in pool]
+    for listening in opened:
+        assert listening and all(ip == "127.0.0.1" for ip, _ in listening), opened
 
 
 @pytest.mark.e2e
