@@ -168,7 +168,8 @@ class DaskTransport(Transport):
         self._blocks: np.ndarray | None = None
         self._failed: TransportError | None = None
         self._closed = False
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # one call at a time
+        self._close_lock = threading.Lock()
         try:
             info = self._actor.info().result(timeout=timeout)
         except Exception as e:
@@ -231,13 +232,14 @@ class DaskTransport(Transport):
         return WaitResult((word & mask) == value, word, time.monotonic() - t0)
 
     def close(self) -> None:
-        """Drop the device (the actor) and, with the last board of the URL, the client and cluster."""
-        with self._lock:
+        """Drop the device (the actor) and, with the last board of the URL, the client and cluster.
+
+        It does not wait for a call in flight in another thread (a hung worker's, until its
+        timeout): that call fails when the client closes, or on its own timeout."""
+        with self._close_lock:
             if self._closed:
                 return
             self._closed = True
-            self._writes.clear()
-            self._in_flight = self._blocks = None
         try:
             self.pool.client.cancel(self._future)
         finally:

@@ -24,7 +24,7 @@ from rcddk.driver import Driver
 from rchal.hal import Hal
 from rchal.options import UrlError
 from rchal.spec.registers import CONFIG, CONTROL, OPTION
-from rchal.transport import ProgressCallback, Transport, TransportError
+from rchal.transport import LinkTimeout, ProgressCallback, Transport, TransportError
 from rchal.transports.dask import ANSWER_BLOCKS, DaskTransport
 from rchal.transports.inproc import InprocTransport
 from rchal.url import open_transport, open_transports
@@ -242,6 +242,28 @@ def test_more_threads_than_the_worker_has_fail_the_start_naming_it(pool: list[Da
     host_port = pool[0].pool.client.scheduler.address.removeprefix("tcp://")
     with pytest.raises(TransportError, match=r"did not start: ValueError: threads=999: expected 1\.\."):
         _boards(f"dask://{host_port}?workers=1&threads=999&timeout=60")
+
+
+@pytest.mark.e2e
+def test_a_hung_worker_fails_its_frame_after_the_timeout(pool: list[DaskTransport]) -> None:
+    # a second board on the worker of pool[0], with a short call timeout; the worker stopped
+    host_port = pool[0].pool.client.scheduler.address.removeprefix("tcp://")
+    [board] = _boards(f"dask://{host_port}?workers=1&timeout=2")
+    d = Driver(Hal(board), 32, 24)
+    setup_scene(d, rings=4)
+    d.render()
+    os.kill(board.pid, signal.SIGSTOP)
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(LinkTimeout, match=rf"{board.worker}.*no answer rendering a frame within 3 s"):
+            d.render(timeout=1.0)  # the frame's wait, then the call's timeout
+        assert time.monotonic() - t0 < 3.0 + KILL_DEADLINE
+    finally:
+        os.kill(board.pid, signal.SIGCONT)
+        t1 = time.monotonic()
+        board.close()
+    assert time.monotonic() - t1 < 10.0
+    assert pool[0].read_regs(CONTROL.offset(), 1).shape == (1,), "the worker carries on once continued"
 
 
 @pytest.mark.e2e
