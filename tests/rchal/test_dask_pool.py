@@ -1,11 +1,13 @@
 """``dask://``: the URL's forms and options, then device models on a LocalCluster's workers:
-loopback only, frames bit-identical with ``inproc://``, two round trips a frame whatever the
-number of writes, a band read that brings back only its bytes, and a worker killed in the
+loopback only, frames bit-identical with ``inproc://`` (one board, and two behind one
+driver), two round trips a frame whatever the number of writes, a band read that brings
+back only its bytes, writes in order, a scheduler named by address, a start that fails
+naming the worker, a stopped worker failing on the call timeout, and a worker killed in the
 middle of a session failing its frame within 2 s with an error that names it.
 
 The cluster tests start worker processes (marked e2e) and share one LocalCluster of two
-workers per module (the fault test starts its own); they skip when Dask's ``distributed``
-is not installed (``pip install rcsdk[cluster]``; the test extra has it).
+workers per module (the killed-worker test starts its own); they skip when Dask's
+``distributed`` is not installed (``pip install rcsdk[cluster]``; the test extra has it).
 """
 from __future__ import annotations
 
