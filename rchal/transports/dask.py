@@ -63,6 +63,9 @@ FLUSH_BYTES = 64 << 20
 """Buffered write bytes past which the buffer is sent without waiting for a read."""
 CLOSE_TIMEOUT = 5.0
 """Seconds closing the client and a local cluster may take."""
+LOCAL_CONFIG = {"distributed.worker.profile.enabled": False}
+"""Dask settings of the local cluster's workers: no statistical profiler, whose samples every
+10 ms interrupt the frames (a board's frame time varied by a third with it: docs/cluster.md)."""
 START_WORD = (CONTROL.base + CONTROL.field("start").offset) // 4
 START_BIT = 1 << CONTROL.field("start").lsb
 ANSWER_BLOCKS = (CONTROL, OPTION, REPORT, SIMX)
@@ -354,9 +357,12 @@ def open_dask(url: str, rest: str, options: Mapping[str, Any]) -> list[DaskTrans
     timeout = float(options.get(TIMEOUT.name, DEFAULT_TIMEOUT))
     wanted = options.get(WORKERS.name)
     if address is None:
-        cluster = distributed.LocalCluster(
-            n_workers=wanted or LOCAL_WORKERS, threads_per_worker=1, processes=True, host=LOCAL_HOST,
-            dashboard_address=f"{LOCAL_HOST}:0", worker_dashboard_address=None)
+        import dask
+
+        with dask.config.set(LOCAL_CONFIG):  # the nannies hand their config to the workers
+            cluster = distributed.LocalCluster(
+                n_workers=wanted or LOCAL_WORKERS, threads_per_worker=1, processes=True, host=LOCAL_HOST,
+                dashboard_address=f"{LOCAL_HOST}:0", worker_dashboard_address=None)
         try:
             client = distributed.Client(cluster, timeout=timeout)
         except BaseException:

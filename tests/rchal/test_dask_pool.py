@@ -153,6 +153,15 @@ def test_local_cluster_listens_on_loopback_only(pool: list[DaskTransport]) -> No
 
 
 @pytest.mark.e2e
+def test_the_local_workers_run_without_the_profiler(pool: list[DaskTransport]) -> None:
+    def profiling() -> bool:
+        import dask
+
+        return bool(dask.config.get("distributed.worker.profile.enabled"))
+    assert pool[0].pool.client.run(profiling) == {b.worker: False for b in pool}
+
+
+@pytest.mark.e2e
 def test_frames_equal_inproc_bit_for_bit(pool: list[DaskTransport]) -> None:
     drivers = [Driver(Hal(t), 64, 48) for t in (InprocTransport(), pool[0])]
     for d in drivers:
