@@ -77,10 +77,13 @@ class Scheme:
 @dataclass(frozen=True)
 class Wrapper:
     """A URL option that wraps the transport the rest of the URL opened:
-    ``wrap(transport, value, url)`` returns the transport the caller gets."""
+    ``wrap(transport, value, url)`` returns the transport the caller gets. ``member(value, k)``
+    gives the value for the k-th of several transports one URL opens (a device pool); None
+    wraps each with the same value."""
 
     option: Option
     wrap: Callable[[Transport, Any, str], Transport]
+    member: Callable[[Any, int], Any] | None = None
 
 
 class Registry:

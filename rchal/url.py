@@ -133,8 +133,10 @@ def _opened(scheme: Scheme, url: str, rest: str, values: dict, wrappers: list,
     members = list(cast(Sequence[Transport], opened)) if scheme.opens_many else [cast(Transport, opened)]
     out: list[Transport] = []
     try:
-        for transport in members:
+        for k, transport in enumerate(members):
             for wrapper, value in wrappers:
+                if k and wrapper.member is not None:
+                    value = wrapper.member(value, k)
                 transport = wrapper.wrap(transport, value, url)
             precision = values.get(PRECISION.name)
             transport.precision = None if precision is None else str(precision)

@@ -99,6 +99,22 @@ def test_a_scheme_that_opens_many_gives_each_member_the_wrappers_and_precision()
     assert all(t.tag == "t" and t.precision == "f32" for t in ts[1:])
 
 
+def test_a_wrapper_with_a_member_rule_gives_each_member_of_a_pool_its_own_value() -> None:
+    """?capture=PATH on a pool URL once wrapped every board with the same file (both recorders
+    wrote one stream); a wrapper's member rule now names the boards after the first."""
+    registry = Registry.of(REGISTRY.schemes(),
+                           [Wrapper(Option("tag", str, "a tag", "T"), lambda t, v, url: Wrapped(t, v),
+                                    lambda v, k: f"{v}.{k}")])
+    ts = open_transports("pool://p?n=3&tag=t,one://a?tag=u", registry)
+    assert [t.tag for t in ts] == ["t", "t.1", "t.2", "u"]
+
+
+def test_the_capture_wrapper_names_a_pools_boards_after_the_first() -> None:
+    from rchal.capture.option import WRAPPER
+    assert [WRAPPER.member(f"/tmp/run{ext}", k) for k, ext in ((1, ".rcs"), (2, ".rcs"), (1, ""))] == \
+        ["/tmp/run.1.rcs", "/tmp/run.2.rcs", "/tmp/run.1"]
+
+
 def test_open_transport_refuses_a_list_and_a_pool_naming_open_transports() -> None:
     with pytest.raises(UrlError, match="names 2 devices; open_transports"):
         open_transport("one://a,one://b", REGISTRY)
