@@ -32,13 +32,17 @@ read is the second trip. A read sends back only the words or bytes asked for (a 
 band of the framebuffer).
 
 Every call has a timeout (``?timeout=S``; a call that collects a frame adds the wait's own
-timeout). A worker that dies closes its connection, which fails the call at once: the board
-then raises ``TransportError`` naming its worker's address on that call and on every later
-one (a Dask nanny may restart the process, but the device and everything uploaded to it are
-gone: the driver decides whether to carry on without it).
+timeout). A worker that dies closes its connection, which fails a call in flight at once,
+and a call made after its death is failed by a check that its address still listens (every
+quarter second while the call is unanswered; Dask itself retries the refused connection for
+its connect timeout, 30 s by default): the board then raises ``TransportError`` naming its
+worker's address on that call and on every later one (a Dask nanny may restart the
+process, but the device and everything uploaded to it are gone: the driver decides whether
+to carry on without it).
 """
 from __future__ import annotations
 
+import socket
 import threading
 import time
 from typing import Any, Mapping, Sequence
@@ -63,9 +67,15 @@ FLUSH_BYTES = 64 << 20
 """Buffered write bytes past which the buffer is sent without waiting for a read."""
 CLOSE_TIMEOUT = 5.0
 """Seconds closing the client and a local cluster may take."""
-LOCAL_CONFIG = {"distributed.worker.profile.enabled": False}
+LOCAL_CONFIG = {"distributed.worker.profile.enabled": False,
+                "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 """Dask settings of the local cluster's workers: no statistical profiler, whose samples every
-10 ms interrupt the frames (a board's frame time varied by a third with it: docs/cluster.md)."""
+10 ms interrupt the frames (a board's frame time varied by a third with it), and glibc's own
+trim threshold instead of Dask's 64 KiB (None unsets it), which returned the frame's large
+arrays to the system after every frame (the sphere's frames took a quarter longer with it;
+both in docs/cluster.md)."""
+LIVENESS_POLL_S = 0.25
+"""Seconds between checks that a worker still listens while a call to it is unanswered."""
 START_WORD = (CONTROL.base + CONTROL.field("start").offset) // 4
 START_BIT = 1 << CONTROL.field("start").lsb
 ANSWER_BLOCKS = (CONTROL, OPTION, REPORT, SIMX)
@@ -290,11 +300,22 @@ class DaskTransport(Transport):
             raise self._lost(e, what, self.timeout) from e
 
     def _answer(self, future: Any, timeout: float, what: str) -> Any:
-        """The answer of an ``apply`` call (its read's array, or None)."""
-        try:
-            status, value, blocks = future.result(timeout=timeout)
-        except Exception as e:
-            raise self._lost(e, what, timeout) from e
+        """The answer of an ``apply`` call (its read's array, or None). Waited for in slices of
+        LIVENESS_POLL_S; between them a worker whose address refuses connections is gone."""
+        deadline = time.monotonic() + timeout
+        while True:
+            try:
+                status, value, blocks = future.result(
+                    timeout=max(0.001, min(LIVENESS_POLL_S, deadline - time.monotonic())))
+                break
+            except TimeoutError as e:
+                if time.monotonic() >= deadline:
+                    raise self._lost(e, what, timeout) from e
+                if _refuses(self.worker):
+                    gone = ConnectionRefusedError(f"{self.worker} refuses connections")
+                    raise self._lost(gone, what, timeout) from e
+            except Exception as e:
+                raise self._lost(e, what, timeout) from e
         if status != "ok":
             raise TransportError(f"{self.name}: the device failed {what}: {value}")
         if not self._writes:  # else the device no longer holds these words
@@ -326,6 +347,20 @@ class DaskTransport(Transport):
             raise TransportError(f"{self.name}: the board is closed")
         if self._failed is not None:
             raise type(self._failed)(f"{self._failed} (the board failed earlier and stays unusable)")
+
+
+def _refuses(worker: str) -> bool:
+    """True when the worker's address refuses a TCP connection: its process is gone (a call
+    to it waits for Dask's connect timeout, 30 s by default, retrying the refusals). A
+    connection that is accepted, or that cannot be made in LIVENESS_POLL_S, says nothing."""
+    where = urlsplit(worker)
+    try:
+        socket.create_connection((where.hostname, where.port), timeout=LIVENESS_POLL_S).close()
+    except ConnectionRefusedError:
+        return True
+    except OSError:
+        return False
+    return False
 
 
 # the URL --------------------------------------------------------------------------------------
