@@ -9,12 +9,26 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from urllib.parse import urlsplit
 
-__all__ = ["Option", "OptionSet", "UrlError"]
+__all__ = ["Option", "OptionSet", "UrlError", "host_port"]
 
 
 class UrlError(ValueError):
     """A device URL that names no device: malformed, an unknown scheme or option, a bad value."""
+
+
+def host_port(rest: str, form: str) -> str:
+    """``rest`` if it is ``HOST:PORT`` with a numeric port and nothing after it, else a
+    UrlError saying the scheme's ``form`` (``socket://HOST:PORT``)."""
+    parts = urlsplit("//" + rest)
+    try:
+        port = parts.port
+    except ValueError:
+        port = None
+    if not parts.hostname or port is None or parts.path:
+        raise UrlError(f"expected {form}")
+    return rest
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,7 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from ..link.host import WaitResult
-from ..options import Option, UrlError
+from ..options import Option, host_port
 from ..registry import Scheme
 from ..spec.registers import CONTROL, OPTION, REPORT, SIMX
 from ..transport import DEFAULT_TIMEOUT, LinkTimeout, ProgressCallback, Transport, TransportError
@@ -364,18 +364,6 @@ def _refuses(worker: str) -> bool:
 
 
 # the URL --------------------------------------------------------------------------------------
-def scheduler_address(rest: str) -> str:
-    """``rest`` if it is ``HOST:PORT`` (Dask adds its default scheme, ``tcp`` or ``tls``)."""
-    parts = urlsplit("//" + rest)
-    try:
-        port = parts.port
-    except ValueError:
-        port = None
-    if not parts.hostname or port is None or parts.path:
-        raise UrlError("expected dask://HOST:PORT (a Dask scheduler) or dask://local")
-    return rest
-
-
 def _distributed(url: str) -> Any:
     try:
         import distributed
@@ -387,7 +375,7 @@ def _distributed(url: str) -> Any:
 
 def open_dask(url: str, rest: str, options: Mapping[str, Any]) -> list[DaskTransport]:
     """The boards of a Dask pool: one ``DaskTransport`` per worker used."""
-    address = None if rest == LOCAL else scheduler_address(rest)
+    address = None if rest == LOCAL else host_port(rest, "dask://HOST:PORT (a Dask scheduler) or dask://local")
     distributed = _distributed(url)
     timeout = float(options.get(TIMEOUT.name, DEFAULT_TIMEOUT))
     wanted = options.get(WORKERS.name)

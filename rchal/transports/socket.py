@@ -4,26 +4,13 @@ handshake, never sent)."""
 from __future__ import annotations
 
 from typing import Any, Mapping
-from urllib.parse import urlsplit
 
 from ..link.connect import LINK_OPTIONS, open_link
 from ..link.host import LinkClient
 from ..link.streams import open_serial_stream
-from ..options import Option, UrlError
+from ..options import Option, host_port
 from ..registry import Scheme
 from ..wire.errors import StreamClosed
-
-
-def host_port(rest: str) -> str:
-    """``rest`` if it is ``HOST:PORT`` with a numeric port and nothing after it."""
-    parts = urlsplit("//" + rest)
-    try:
-        port = parts.port
-    except ValueError:
-        port = None
-    if not parts.hostname or port is None or parts.path:
-        raise UrlError("expected socket://HOST:PORT")
-    return rest
 
 
 TOKEN = (
@@ -34,7 +21,7 @@ TOKEN = (
 
 def open_socket(url: str, rest: str, options: Mapping[str, Any]) -> LinkClient:
     """A LinkClient on a TCP connection to the device server at ``rest``."""
-    address = host_port(rest)
+    address = host_port(rest, "socket://HOST:PORT")
     try:
         stream = open_serial_stream(f"socket://{address}")
     except StreamClosed as e:
