@@ -22,12 +22,13 @@ and the blocks per card after rebalancing.
 Then the unequal boards (clock_mhz 84 against 42, threads 2 against 1) on the sphere: each
 frame's split and time from the first split on.
 
-    NUMBA_CACHE_DIR=... .venv/bin/python -m bench.boards [--frames 12] [--device LABEL=URLS]
+    .venv/bin/python -m bench.boards [--frames 12] [--rounds 3] [--device LABEL=URLS]
 
 Threads of a device: ``?threads=N`` (numba's per calling thread); ``threads`` or
 ``clock_mhz`` make a model report its measured frame time as tick_count (rcdevice_sim/
 boardclock.py), which the rebalance follows. The machine is shared: the load average is
-printed with each table; ratios within one run are what count.
+printed with each table; ratios within one run are what count, and ``--rounds`` repeats
+the device lists in rotated orders so that a ratio is the median of several.
 """
 from __future__ import annotations
 
@@ -58,6 +59,14 @@ class Row:
     sent: list[int] = field(default_factory=list)
     read: list[int] = field(default_factory=list)
     blocks: list[list[int]] = field(default_factory=list)
+    rounds: list[float] = field(default_factory=list)
+    """The median frame of each round (run_rows)."""
+
+    def add_round(self, part: "Row") -> None:
+        """Append one round's (settled) frames and its median frame."""
+        for name in ("frame", "longest_card", "sent", "read", "blocks"):
+            getattr(self, name).extend(getattr(part, name))
+        self.rounds.append(statistics.median(part.frame))
 
     def settled(self, n: int) -> "Row":
         """The last ``n`` frames."""
@@ -180,40 +189,50 @@ def device_lists(extra: list[str]) -> list[tuple[str, str | Callable[[], Servers
     return rows
 
 
-def run_rows(scene: Callable[[str, int, Row], None], rows, frames: int) -> list[Row]:
-    out = []
-    for label, urls in rows:
-        row = Row(label)
-        servers = None
-        try:
-            if callable(urls):
-                servers = urls()
-                urls = servers.urls
-            scene(urls, frames, row)
-        finally:
-            if servers is not None:
-                servers.close()
-        out.append(row)
-        print(f"  {label}: {statistics.median(row.settled(5).frame) * 1e3:.0f} ms", file=sys.stderr)
-    return out
+def run_rows(scene: Callable[[str, int, Row], None], rows, frames: int, settle: int,
+             rounds: int = 1) -> list[Row]:
+    """Each device list's settled frames over ``rounds`` rounds; round k runs the lists from
+    the k-th on (rotated), so a slow spell of the machine does not always meet the same list.
+    A returned row holds the settled frames of every round and each round's median."""
+    out = {label: Row(label) for label, _ in rows}
+    for k in range(rounds):
+        for label, urls in rows[k % len(rows):] + rows[:k % len(rows)]:
+            part = Row(label)
+            servers = None
+            try:
+                if callable(urls):
+                    servers = urls()
+                    urls = servers.urls
+                scene(urls, frames, part)
+            finally:
+                if servers is not None:
+                    servers.close()
+            out[label].add_round(part.settled(settle))
+            print(f"  round {k + 1}, {label}: {out[label].rounds[-1] * 1e3:.0f} ms", file=sys.stderr)
+    return list(out.values())
 
 
 def load() -> str:
     return "load average " + " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
-def table(title: str, rows: list[Row], settle: int) -> str:
-    base = statistics.median(rows[0].settled(settle).frame)
+def table(title: str, rows: list[Row]) -> str:
+    """The rows of run_rows: the median frame over every round's settled frames, and the
+    speed-up as the median (and range) of each round's ratio to the first row's."""
+    ref = rows[0].rounds
     lines = [f"### {title} ({load()})", "",
-             "| devices | frame (ms) | speed-up | overhead (ms) | sent / frame | read back / frame | blocks per card |",
-             "|---|---:|---:|---:|---:|---:|---|"]
+             "| devices | frame (ms) | speed-up | speed-up range | overhead (ms) | sent / frame | "
+             "read back / frame | blocks per card |",
+             "|---|---:|---:|---|---:|---:|---:|---|"]
     for r in rows:
-        s = r.settled(settle)
-        frame = statistics.median(s.frame)
-        overhead = statistics.median(f - c for f, c in zip(s.frame, s.longest_card))
-        lines.append(f"| {r.label} | {frame * 1e3:.0f} | {base / frame:.2f}x | {overhead * 1e3:.1f} | "
-                     f"{_bytes(statistics.median(s.sent))} | {_bytes(statistics.median(s.read))} | "
-                     f"{'/'.join(map(str, s.blocks[-1]))} |")
+        frame = statistics.median(r.frame)
+        ratios = [b / f for b, f in zip(ref, r.rounds)]
+        spread = f"{min(ratios):.2f}-{max(ratios):.2f}x" if len(ratios) > 1 else "-"
+        overhead = statistics.median(f - c for f, c in zip(r.frame, r.longest_card))
+        lines.append(f"| {r.label} | {frame * 1e3:.0f} | {statistics.median(ratios):.2f}x | {spread} | "
+                     f"{overhead * 1e3:.1f} | "
+                     f"{_bytes(statistics.median(r.sent))} | {_bytes(statistics.median(r.read))} | "
+                     f"{'/'.join(map(str, r.blocks[-1]))} |")
     return "\n".join(lines)
 
 
@@ -246,16 +265,21 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--device", action="append", default=[], metavar="LABEL=URLS",
                    help="one more device list (a row), e.g. '2 Dask workers=dask://local?workers=2&threads=1'")
     p.add_argument("--skip-unequal", action="store_true", help="leave out the unequal boards' table")
+    p.add_argument("--rounds", type=int, default=1,
+                   help="rounds over the device lists, each in a rotated order (default 1); the "
+                        "speed-up is the median of the rounds' ratios, with their range")
     args = p.parse_args(argv)
     rows = device_lists(args.device)
+    what = f"{args.frames} frames, the last {args.settle} of each in {args.rounds} round(s)"
     print(f"Cornell box (guide_9_4), {W}x{H}", file=sys.stderr)
-    cornell_rows = run_rows(cornell, rows, args.frames)
-    print(table(f"Cornell box (guide_9_4), {W}x{H}, {args.frames} frames", cornell_rows, args.settle) + "\n")
+    cornell_rows = run_rows(cornell, rows, args.frames, args.settle, args.rounds)
+    print(table(f"Cornell box (guide_9_4), {W}x{H}, {what}", cornell_rows) + "\n")
     print(f"sphere, {W}x{H}", file=sys.stderr)
     tris = sphere()
-    sphere_rows = run_rows(lambda urls, n, row: sphere_frames(urls, n, row, tris), rows, args.frames)
-    print(table(f"Sphere of {len(tris)} triangles, 4 lights with shadows, {W}x{H}, {args.frames} frames",
-                sphere_rows, args.settle) + "\n")
+    sphere_rows = run_rows(lambda urls, n, row: sphere_frames(urls, n, row, tris), rows, args.frames,
+                           args.settle, args.rounds)
+    print(table(f"Sphere of {len(tris)} triangles, 4 lights with shadows, {W}x{H}, {what}",
+                sphere_rows) + "\n")
     if not args.skip_unequal:
         print(unequal(args.frames) + "\n")
 
