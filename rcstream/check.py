@@ -11,7 +11,11 @@ Rules (each finding names its rule, frame, record number and the values):
 - ``overlap``: two regions overlap;
 - ``reference``: a record refers past what was written (kd child or leaf list range, list
   entry primitive, AST or group-box root, material index);
-- ``read-unwritten``: a memory read of bytes never written (the framebuffer excepted).
+- ``read-unwritten``: a memory read of bytes never written (the framebuffer excepted);
+- ``sparse``: the node, list or primitive records up to the last one written span more than
+  SPARSE_FACTOR times the bytes written there (plus SPARSE_SLACK): the ``reference`` rule is
+  not applied to that frame, so the work and memory of a check stay proportional to the
+  bytes the stream holds (a 300-byte stream writing one burst at 3 GiB once asked for 7 GiB).
 """
 from __future__ import annotations
 
@@ -37,6 +41,10 @@ RANGES = {
     ("SIMX", "variant"): (0, len(VARIANTS) - 1),
 }
 """Field ranges from HARDWARE.md sections 2.3-2.7 (and the SIMX variants)."""
+SPARSE_FACTOR = 4
+SPARSE_SLACK = 1 << 20
+"""A region's records are decoded for the ``reference`` rule while their span is at most
+SPARSE_FACTOR x the bytes written in it + SPARSE_SLACK bytes."""
 
 REQUIRED = {CONFIG: ("node", "primitive", "list", "transmit", "primitive_info", "framebuffer_0"),
             CONTROL: ("width", "height", "fb_stride"), OPTION: ("light_number", "eye_x"),
@@ -96,14 +104,14 @@ def _all_written(shadow: Shadow, addr: int, n: int) -> bool:
     return bool(shadow.mem_written[addr // MEMORY_BURST:-(-(addr + n) // MEMORY_BURST)].all())
 
 
-def _written_records(shadow: Shadow, r: Region) -> int:
-    """Records of ``r`` up to the last written 64-byte burst inside it."""
+def _written_records(shadow: Shadow, r: Region) -> tuple[int, int]:
+    """(records of ``r`` up to the last written 64-byte burst inside it, bytes written in it)."""
     g = shadow.mem_written[r.base // MEMORY_BURST:-(-r.end // MEMORY_BURST)]
     hit = np.flatnonzero(g)
     if hit.size == 0:
-        return 0
+        return 0, 0
     end = min(r.end, (r.base // MEMORY_BURST + int(hit[-1]) + 1) * MEMORY_BURST)
-    return (end - r.base) // r.record.size
+    return (end - r.base) // r.record.size, MEMORY_BURST * hit.size
 
 
 def _at_start(n: int, seq: int, shadow: Shadow, regions: list[Region]) -> Iterator[Finding]:
@@ -120,10 +128,16 @@ def _at_start(n: int, seq: int, shadow: Shadow, regions: list[Region]) -> Iterat
             yield Finding("overlap", n, seq, f"{a.name} at {a.base:#x}+{a.size:#x} ({a.owner}) overlaps "
                           f"{b.name} at {b.base:#x} ({b.owner})")
     by = {r.name: r for r in regions}
-    counts = {k: _written_records(shadow, by[k]) for k in ("node", "list", "primitive") if k in by}
-    if not all(k in counts for k in ("node", "list", "primitive")):
+    written = {k: _written_records(shadow, by[k]) for k in ("node", "list", "primitive") if k in by}
+    if not all(k in written for k in ("node", "list", "primitive")):
         return
-    nn, nl, np_ = counts["node"], counts["list"], counts["primitive"]
+    for k, (count, nbytes) in written.items():
+        span = count * by[k].record.size
+        if span > SPARSE_FACTOR * nbytes + SPARSE_SLACK:
+            yield Finding("sparse", n, seq, f"{k} records up to {by[k].base + span:#x} span {span} bytes "
+                          f"of which {nbytes} were written: the reference rule is skipped for this frame")
+            return
+    nn, nl, np_ = (written[k][0] for k in ("node", "list", "primitive"))
     nodes = KD_NODE.unpack(shadow.mem[by["node"].base:by["node"].base + 8 * nn].view(np.uint32))
     leaf = nodes["axis"] == AXIS_LEAF
     for idx in np.flatnonzero(~leaf & (nodes["index"] >= nn))[:10].tolist():
@@ -149,8 +163,11 @@ def _at_start(n: int, seq: int, shadow: Shadow, regions: list[Region]) -> Iterat
 
 
 def _referenced_list(nodes: dict, leaf: np.ndarray, nl: int) -> np.ndarray:
-    """Which list entries some leaf refers to."""
-    used = np.zeros(nl, dtype=bool)
-    for first, count in zip(nodes["index"][leaf].tolist(), nodes["number"][leaf].tolist()):
-        used[first:first + count] = True
-    return used
+    """Which list entries some leaf refers to (a count of the leaves' ranges open at each
+    entry: +1 at a range's first entry, -1 past its last, summed)."""
+    first = np.minimum(nodes["index"][leaf].astype(np.int64), nl)
+    stop = np.minimum(first + nodes["number"][leaf].astype(np.int64), nl)
+    edges = np.zeros(nl + 1, dtype=np.int64)
+    np.add.at(edges, first, 1)
+    np.add.at(edges, stop, -1)
+    return np.cumsum(edges[:nl]) > 0

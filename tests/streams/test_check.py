@@ -98,3 +98,29 @@ def test_a_texture_word_of_a_size_the_device_refuses_describes_no_region():
     shadow.write_regs(MATERIAL.offset(1) + word.offset, np.array([texword(4, 5, 2, mipmap=0)], np.uint32))
     textures = [r for r in shadow.regions() if r.name == "texture"]
     assert [(r.base, r.size, r.texture) for r in textures] == [(2 * 0x1000, 4 * 16 * 32, (4, 5, 1))]
+
+
+def test_a_sparse_region_is_reported_not_decoded(tmp_path):
+    """A 300-byte stream that writes one burst at 3 GiB inside a node region starting at 0
+    (the header's memory is 4 GiB) once made the reference rule decode 470M nodes (7 GiB);
+    the span is now set against the bytes written and the rule skipped, with a finding."""
+    import resource
+    from rchal.spec.registers import INFO
+    header = {"format": 1, "revision": fmt.map_revision(), "url": "inproc://",
+              "info": [int(w) for w in INFO.reset_words()], "mem_size": 1 << 32, "level": 1}
+    cfg = CONFIG.pack(dict(node=0, primitive=0xF000_0000, list=0xE000_0000, transmit=0xFF00_0000,
+                           primitive_info=0xFE00_0000, framebuffer_0=0xFD00_0000))
+    body = fmt.RECORD.pack(fmt.REG_WRITE, 0, 0, 0, CONFIG.offset(), cfg.size) + cfg.tobytes()
+    for addr in (0xC000_0000, 0xDFFF_FFC0, 0xEFFF_FFC0):
+        body += fmt.RECORD.pack(fmt.MEM_WRITE, 0, 0, 0, addr, 64) + b"\x01" * 64
+    body += fmt.RECORD.pack(fmt.FRAME_START, 0, 0, 0, 0, 0)
+    path = tmp_path / "sparse.rcs"
+    cctx = fmt.compressor()
+    path.write_bytes(fmt.preamble() + fmt.chunk_bytes(0, json.dumps(header).encode(), cctx)
+                     + fmt.chunk_bytes(1, body, cctx))
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    sparse = [f for f in check(StreamReader(path)) if f.rule == "sparse"]
+    assert [f.message for f in sparse] == [
+        "node records up to 0xe0000000 span 3758096384 bytes of which 128 were written: the "
+        "reference rule is skipped for this frame"]
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 256 << 10  # KiB: < 256 MiB more
