@@ -19,9 +19,14 @@ and log/exp units.
 
 How a kernel uses it: every operation is written ``mul(a, b, fx)``, ``add(a, b, fx)`` ...
 and ``fx`` is a compile-time switch carried by its *type*: ``None`` (the f24, f32 and f64
-variants) makes each helper the bare operation, inlined, so those kernels compile to the
-same code as if the helpers were not there; an integer (``FX_ON``, the f24x variant) makes
-each helper the rounded operation. The kernels are specialised by numba per argument type,
+variants) makes each helper the bare operation; an integer (``FX_ON``, the f24x variant)
+makes each helper the rounded operation. The helpers are compiled once per signature and
+called, not inlined at numba IR level: LLVM inlines them (the bare operation is one
+instruction), and numba's IR inlining, which copies and re-types the helper at each of the
+hundreds of call sites, made the f24x kernels' compile 60% longer and the others' 10%
+(docs/performance.md); the images are bit for bit the same either way. ``is_on`` alone is
+inlined: it is the compile-time constant that lets numba drop a switched-off unit's code
+before typing it. The kernels are specialised by numba per argument type,
 so the switch costs nothing at run time and there is one source for all four variants.
 The helpers take float32 or float64 operands; the f24x variant runs them on float64 so
 that products and sums are exact before the truncation.
@@ -176,7 +181,7 @@ def is_on(fx):
     raise NotImplementedError("compiled by numba only")
 
 
-@overload(q, inline="always")
+@overload(q)
 def _ov_q(x, fx):
     if _off(fx):
         return lambda x, fx: x
@@ -185,56 +190,56 @@ def _ov_q(x, fx):
     return lambda x, fx: q64(np.float64(x))
 
 
-@overload(mul, inline="always")
+@overload(mul)
 def _ov_mul(a, b, fx):
     if _off(fx):
         return lambda a, b, fx: a * b
     return lambda a, b, fx: q64(np.float64(a) * np.float64(b))
 
 
-@overload(add, inline="always")
+@overload(add)
 def _ov_add(a, b, fx):
     if _off(fx):
         return lambda a, b, fx: a + b
     return lambda a, b, fx: guard_add64(np.float64(a), np.float64(b))
 
 
-@overload(sub, inline="always")
+@overload(sub)
 def _ov_sub(a, b, fx):
     if _off(fx):
         return lambda a, b, fx: a - b
     return lambda a, b, fx: guard_add64(np.float64(a), -np.float64(b))
 
 
-@overload(div, inline="always")
+@overload(div)
 def _ov_div(a, b, fx):
     if _off(fx):
         return lambda a, b, fx: a / b
     return lambda a, b, fx: div64(np.float64(a), np.float64(b))
 
 
-@overload(sqrt, inline="always")
+@overload(sqrt)
 def _ov_sqrt(a, fx):
     if _off(fx):
         return lambda a, fx: np.sqrt(a)
     return lambda a, fx: q64(np.sqrt(np.float64(a)))
 
 
-@overload(pow_, inline="always")
+@overload(pow_)
 def _ov_pow(a, b, fx):
     if _off(fx):
         return lambda a, b, fx: a ** b
     return lambda a, b, fx: pow64(np.float64(a), np.float64(b))
 
 
-@overload(mad, inline="always")
+@overload(mad)
 def _ov_mad(a, b, c, fx):
     if _off(fx):
         return lambda a, b, c, fx: a * b + c
     return lambda a, b, c, fx: guard_add64(q64(np.float64(a) * np.float64(b)), np.float64(c))
 
 
-@overload(dot3, inline="always")
+@overload(dot3)
 def _ov_dot3(a, b, fx):
     if _off(fx):
         return lambda a, b, fx: a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
