@@ -11,8 +11,9 @@ LINT_STAMP := $(VENV)/.lint-deps
 # user's scripts; NUMBA_CACHE_DIR in the environment overrides it.
 FAST := not slow and not oracle and not e2e
 # Every variant's kernels, compiled ahead in parallel processes (2 at a time) for the
-# targets whose tests use them all; about a second when the cache is warm.
-WARMUP_ALL := $(PY) -m rcdevice_sim warmup --precision f24 f64 f24x
+# targets whose tests use them all; about a second when the cache is warm. f24x first: its
+# kernels take longest, and each texture set waits for its plain set (rcdevice_sim/warmup.py).
+WARMUP_ALL := $(PY) -m rcdevice_sim warmup --precision f24x f24 f64
 
 .PHONY: demo test check soak warmup lint venv oracle-deps golden golden-streams clean
 

@@ -5,7 +5,11 @@ the texture unit: ``kernel_sets``) and the kd-tree builder; this command does it
 first frame needs them, into the SDK's cache folder (``rcsdk.jitcache``), under one
 updating line in the words of the compile line (``rcsdk.jitnotice``). Each set compiles in
 its own process, two at a time (the machine class has 2 cores and numba compiles on one);
-each child prints its CPU seconds, the compile's cost whatever the load. numba saves a
+a set with the texture unit starts after the same variant's set without it (``after``):
+they share every per-ray kernel but the frame loop and the texture unit's, which the later
+set then loads from the cache (measured: f24's texture set 39 s of CPU alone, 23 s after
+the plain set; docs/performance.md). Each child prints its CPU seconds, the compile's cost
+whatever the load. numba saves a
 cache entry by reading a function's index, adding the entry and writing the index back, so
 two processes saving entries of one function at the same instant could pair an index entry
 with the other's data file: the children take a file lock around each save
@@ -175,6 +179,16 @@ def jobs(precisions, device_only: bool = False) -> list[str]:
     return specs
 
 
+def after(spec: str, specs: list[str]) -> str | None:
+    """The spec of ``specs`` that ``spec`` waits for: a kernel set with the texture unit waits
+    for the same variant's set without it, whose per-ray kernels it loads from the cache."""
+    if spec.startswith("device:") and spec.endswith(",tex"):
+        plain = spec[:-len(",tex")] + ",notex"
+        if plain in specs:
+            return plain
+    return None
+
+
 def label(spec: str) -> str:
     """What a child spec compiles, in the words of the compile line."""
     if not spec.startswith("device:"):
@@ -189,9 +203,9 @@ def label(spec: str) -> str:
 
 
 def run(specs: list[str], parallel: int = JOBS, show=None) -> int:
-    """Run each spec in its own process, ``parallel`` at a time, under one updating line
-    (``show(text, final)``, default stderr) that names what is compiling; a line per
-    finished child. Returns the number of failed children."""
+    """Run each spec in its own process, ``parallel`` at a time in the order ``after`` allows,
+    under one updating line (``show(text, final)``, default stderr) that names what is
+    compiling; a line per finished child. Returns the number of failed children."""
     from numba.core import config
     from rcsdk.jitnotice import terminal_writer
 
@@ -233,12 +247,49 @@ def run(specs: list[str], parallel: int = JOBS, show=None) -> int:
     ticker = threading.Thread(target=tick, name="warmup-line", daemon=True)
     ticker.start()
     try:
-        with ThreadPoolExecutor(max_workers=max(1, parallel)) as pool:
-            codes = list(pool.map(one, specs))
+        codes = _schedule(specs, max(1, parallel), one)
     finally:
         done.set()
         ticker.join()
     return sum(rc != 0 for rc in codes)
+
+
+def _schedule(specs: list[str], parallel: int, one) -> list[int]:
+    """Run ``one(spec)`` for every spec on ``parallel`` threads, each once the spec it waits
+    for (``after``) has ended (a failed one too: the later set then compiles whole). Of the
+    ready specs, one that another waits for goes first, then the order of ``specs``.
+    Returns the codes in the order of ``specs``."""
+    cond = threading.Condition()
+    pending = list(specs)
+    ended: set[str] = set()
+    codes: dict[str, int] = {}
+
+    def ready() -> str | None:
+        waited_for = {after(s, specs) for s in pending}
+        free = [s for s in pending if after(s, specs) in (None, *ended)]
+        return next((s for s in free if s in waited_for), free[0] if free else None)
+
+    def worker() -> None:
+        while True:
+            with cond:
+                while pending and (spec := ready()) is None:
+                    cond.wait()
+                if not pending:
+                    return
+                pending.remove(spec)
+            rc = -1
+            try:
+                rc = one(spec)
+            finally:
+                with cond:
+                    codes[spec] = rc
+                    ended.add(spec)
+                    cond.notify_all()
+
+    with ThreadPoolExecutor(max_workers=parallel) as pool:
+        for f in [pool.submit(worker) for _ in range(parallel)]:
+            f.result()
+    return [codes[s] for s in specs]
 
 
 def main(argv: list[str]) -> int:

@@ -2,10 +2,12 @@
 import pathlib
 import subprocess
 import sys
+import threading
+import time
 
 import pytest
 
-from rcdevice_sim.warmup import jobs, kernel_sets
+from rcdevice_sim.warmup import _schedule, after, jobs, kernel_sets
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -48,3 +50,44 @@ print("ok")
     out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                          timeout=120)
     assert out.stdout.strip() == "ok", out.stderr
+
+
+ALL = ["device:f24x,notex", "device:f24x,tex", "device:f24,notex", "device:f24,tex",
+       "device:f64,notex", "device:f64,tex", "kdtree"]
+
+
+def test_a_texture_set_waits_for_its_plain_set():
+    """Only a set with the texture unit waits, and only for the same variant's plain set."""
+    assert after("device:f24,tex", ALL) == "device:f24,notex"
+    assert after("device:f24x,tex", ALL) == "device:f24x,notex"
+    assert after("device:f24,notex", ALL) is None and after("kdtree", ALL) is None
+    assert after("device:f64,tex", ["device:f64,tex", "kdtree"]) is None   # plain set warm
+
+
+@pytest.mark.parametrize("fail", [None, "device:f24,notex"])
+def test_schedule_order_and_bound(fail):
+    """Every spec runs once, at most 2 at a time, a texture set only after its plain set has
+    ended (also when that failed); plain sets others wait for go before the kd-tree builder."""
+    lock = threading.Lock()
+    events, running, peak = [], set(), [0]
+
+    def one(spec):
+        with lock:
+            events.append(("start", spec))
+            running.add(spec)
+            peak[0] = max(peak[0], len(running))
+        time.sleep(0.02)
+        with lock:
+            running.discard(spec)
+            events.append(("end", spec))
+        return 1 if spec == fail else 0
+
+    codes = _schedule(ALL, 2, one)
+    assert codes == [int(s == fail) for s in ALL]
+    starts = [s for kind, s in events if kind == "start"]
+    assert sorted(starts) == sorted(ALL) and peak[0] == 2
+    for spec in ALL:
+        dep = after(spec, ALL)
+        if dep:
+            assert events.index(("end", dep)) < events.index(("start", spec)), spec
+    assert starts.index("kdtree") > max(starts.index(s) for s in ALL if s.endswith("notex"))
