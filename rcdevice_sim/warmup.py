@@ -15,7 +15,8 @@ two processes saving entries of one function at the same instant could pair an i
 with the other's data file: the children take a file lock around each save
 (``locked_saves``). A child that succeeds leaves a mark (``.warm-<spec>``) in the cache
 folder; a mark there means the set is compiled for these sources (the folder is keyed by
-them), so a second warmup starts no process and costs about a second.
+them) in this checkout (the mark names it), so a second warmup starts no process and costs
+about a second.
 
 The device kernels compile on a frame of an empty scene (a one-leaf tree, no primitive) at
 16 x 16 pixels, with ``SIMX.force_full`` set for the texture unit: numba compiles a
@@ -29,6 +30,7 @@ Also the describer of the compile line for the device kernels (``describe_kernel
 from __future__ import annotations
 
 import argparse
+import hashlib
 import inspect
 import os
 import pathlib
@@ -41,6 +43,7 @@ from importlib.metadata import entry_points
 
 import numpy as np
 
+from rcsdk.jitcache import ROOT
 from rchal.spec.records import KD_NODE
 from rchal.spec.registers import AST, CONFIG, CONTROL, SIMX, VARIANTS
 
@@ -161,9 +164,12 @@ def _child(spec: str) -> int:
     return 0
 
 
-def mark(folder: str, spec: str) -> pathlib.Path:
-    """The file that says ``spec`` is warm in the cache ``folder``."""
-    return pathlib.Path(folder) / f".warm-{spec.replace(':', '-').replace(',', '-')}"
+def mark(folder: str, spec: str, root: pathlib.Path = ROOT) -> pathlib.Path:
+    """The file that says ``spec`` is warm in the cache ``folder`` for the checkout ``root``:
+    two checkouts of the same sources share the folder, but numba keeps each source file's
+    entries apart (by its path), so one checkout's warm kernels are not the other's."""
+    where = hashlib.sha256(str(root).encode()).hexdigest()[:8]
+    return pathlib.Path(folder) / f".warm-{spec.replace(':', '-').replace(',', '-')}-{where}"
 
 
 def _entry_points() -> dict:

@@ -39,9 +39,9 @@ JIT_SOURCES = ("rcdevice_sim", "rcddk/kdtree", "rchal/spec")
 """The folders whose sources key the cache: every jitted function lives in the first two
 (the device model, the kd-tree builder, which imports nothing else of rcddk), and the
 register and record constants they compile in come from ``rchal.spec``."""
-NOT_COMPILED = ("rcdevice_sim/serve",)
-"""Folders inside JIT_SOURCES that no kernel imports (the device server): a change there
-compiles nothing again."""
+NOT_COMPILED = ("rcdevice_sim/serve", "rcdevice_sim/warmup.py")
+"""Folders and files inside JIT_SOURCES that no kernel imports (the device server, the
+warmup command): a change there compiles nothing again."""
 ENV_OVERRIDE = "NUMBA_CACHE_DIR"
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 """The folder that holds the SDK's packages (installed side by side)."""

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from rcdevice_sim.warmup import _schedule, after, jobs, kernel_sets
+from rcdevice_sim.warmup import _schedule, after, jobs, kernel_sets, mark
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 
@@ -91,3 +91,12 @@ def test_schedule_order_and_bound(fail):
         if dep:
             assert events.index(("end", dep)) < events.index(("start", spec)), spec
     assert starts.index("kdtree") > max(starts.index(s) for s in ALL if s.endswith("notex"))
+
+
+def test_a_mark_is_per_checkout(tmp_path):
+    """Two checkouts of the same sources share the cache folder but not numba's entries (kept
+    by source path): one checkout's mark must not make the other skip its compile."""
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert mark(str(tmp_path), "kdtree", a) != mark(str(tmp_path), "kdtree", b)
+    assert mark(str(tmp_path), "kdtree", a) == mark(str(tmp_path), "kdtree", a)
+    assert mark(str(tmp_path), "kdtree", a).parent == tmp_path

@@ -53,12 +53,17 @@ def test_a_new_module_in_a_subpackage_is_a_new_folder(tree):
     assert jitcache.source_key(tree) != before
 
 
-def test_the_device_server_keys_nothing(tree):
-    """serve/ is imported by no kernel: editing it must not recompile every kernel."""
+@pytest.mark.parametrize("name", ["serve/server.py", "warmup.py"])
+def test_the_device_server_and_warmup_key_nothing(tree, name):
+    """serve/ and warmup.py are imported by no kernel: editing them must not recompile every
+    kernel; a file beside them still does."""
     before = jitcache.source_key(tree)
-    server = tree / "rcdevice_sim" / "serve" / "server.py"
-    server.write_text(server.read_text() + "\n# a comment\n")
+    edited = tree / "rcdevice_sim" / name
+    edited.write_text(edited.read_text() + "\n# a comment\n")
     assert jitcache.source_key(tree) == before
+    device = tree / "rcdevice_sim" / "device.py"
+    device.write_text(device.read_text() + "\n# a comment\n")
+    assert jitcache.source_key(tree) != before
 
 
 def test_where_the_folder_is(tmp_path):
