@@ -14,6 +14,7 @@ end, so a crash loses at most the frame in progress. All integers are little-end
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import struct
 from typing import BinaryIO
@@ -70,12 +71,16 @@ def digest(data: bytes | memoryview) -> bytes:
     return hashlib.blake2b(data, digest_size=DIGEST_BYTES).digest()
 
 
+@functools.cache
 def map_revision() -> str:
     """The register map and record layouts of ``rchal.spec`` as a short digest.
 
     Every layout property (block bases, sizes, field positions, kinds, access, resets; record
     sizes and field bits) goes in, docs do not: a stream records the revision it was made
-    with, and a reader refuses a stream of another revision.
+    with, and a reader refuses a stream of another revision. Computed once per process (the
+    spec's blocks and records are frozen dataclasses in tuples): every reader that opens a
+    stream asks, and the digest of some 4,000 reprs took 0.7 ms, most of the time the
+    fuzzers' corpus replay spent per case.
     """
     h = hashlib.sha256()
     for b in BLOCKS:
