@@ -11,6 +11,7 @@ the size of the device's, pages touched only where written) with the 64-byte bur
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,17 +50,27 @@ def _tex_field(word: np.ndarray, name: str) -> np.ndarray:
     return (word >> np.uint32(lsb)) & np.uint32((1 << width) - 1)
 
 
+@functools.cache
+def _reset_regs() -> np.ndarray:
+    """The register file after reset (every block's reset words at each instance), made once:
+    the spec is fixed, and a replay, a check and a diff each start a shadow (the loop over the
+    512 material instances was a millisecond per shadow). Read-only; a shadow copies it."""
+    regs = np.zeros(REGISTER_SPACE_BYTES // 4, dtype=np.uint32)
+    for b in BLOCKS:
+        reset = b.reset_words()
+        for i in range(b.count):
+            o = b.offset(i) // 4
+            regs[o:o + b.dwords] = reset
+    regs.flags.writeable = False
+    return regs
+
+
 class Shadow:
     """Registers and memory after the transactions applied so far."""
 
     def __init__(self, mem_size: int) -> None:
         self.mem_size = int(mem_size)
-        self.regs = np.zeros(REGISTER_SPACE_BYTES // 4, dtype=np.uint32)
-        for b in BLOCKS:
-            reset = b.reset_words()
-            for i in range(b.count):
-                o = b.offset(i) // 4
-                self.regs[o:o + b.dwords] = reset
+        self.regs = _reset_regs().copy()
         self.reg_written = np.zeros(self.regs.size, dtype=bool)
         self.mem = np.zeros(self.mem_size, dtype=np.uint8)
         self.mem_written = np.zeros(-(-self.mem_size // MEMORY_BURST), dtype=bool)
