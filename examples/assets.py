@@ -159,8 +159,12 @@ def _blob_field(h: int, w: int, rng: np.random.Generator, n: int, radii) -> np.n
     return field
 
 
+@functools.lru_cache(maxsize=None)
 def earth_map(width: int = 512, height: int = 256, seed: int = 3) -> np.ndarray:
-    """An Earth-like equirectangular map (top = north): oceans, continents, ice, marks."""
+    """An Earth-like equirectangular map (top = north): oceans, continents, ice, marks.
+
+    Cached and read-only, as the meshes are: its 56 blobs took 0.13 s, paid by every run of
+    the Earth and light-rotation examples (the guide's programs load the BMP per run)."""
     rng = np.random.default_rng(seed)
     land = _blob_field(height, width, rng, 16, (0.12, 0.32))
     land += 0.3 * _blob_field(height, width, rng, 40, (0.05, 0.12))
@@ -183,11 +187,14 @@ def earth_map(width: int = 512, height: int = 256, seed: int = 3) -> np.ndarray:
     scale = max(2, height // 64)
     for k in range(4):  # a red "N" in the north every 90 degrees of longitude
         stamp(img, "N", height // 5, (2 * k + 1) * width // 8 - 5 * scale // 2, scale, (220, 20, 20))
+    img.flags.writeable = False
     return img
 
 
+@functools.lru_cache(maxsize=None)
 def galaxy_map(width: int = 512, height: int = 256, seed: int = 7) -> np.ndarray:
-    """A starfield with a violet nebula, brighter towards the upper left (top-down)."""
+    """A starfield with a violet nebula, brighter towards the upper left (top-down); cached
+    and read-only like ``earth_map``."""
     rng = np.random.default_rng(seed)
     y, x = np.mgrid[0:height, 0:width] / np.array([height, width])[:, None, None]
     glow = np.exp(-(((x - 0.3) / 0.35) ** 2 + ((y - 0.35) / 0.25) ** 2))
@@ -196,7 +203,9 @@ def galaxy_map(width: int = 512, height: int = 256, seed: int = 7) -> np.ndarray
     sy, sx = rng.integers(0, height, n), rng.integers(0, width, n)
     b = rng.uniform(120, 255, n)
     img[sy, sx] = np.stack([b, b, np.minimum(255, b + 20)], -1)
-    return np.clip(img, 0, 255).astype(np.uint8)
+    out = np.clip(img, 0, 255).astype(np.uint8)
+    out.flags.writeable = False
+    return out
 
 
 CUBE_FACE_COLORS = ((200, 60, 50), (60, 160, 70), (50, 90, 200), (220, 180, 40), (160, 70, 180),
