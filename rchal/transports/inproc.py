@@ -10,6 +10,7 @@ caller's array to the device, which copies it once into device memory; reads ret
 """
 from __future__ import annotations
 
+import functools
 from importlib.metadata import entry_points
 from typing import Any, Mapping
 
@@ -23,8 +24,11 @@ from ..transport import DeviceModel, ProgressCallback, Transport, TransportError
 ENTRY_POINT_GROUP = "rcsdk.devices"
 
 
+@functools.cache
 def load_device_factory(name: str = "inproc"):
-    """The factory registered under ``name`` in the ``rcsdk.devices`` entry point group."""
+    """The factory registered under ``name`` in the ``rcsdk.devices`` entry point group (read
+    once per process, as rchal.registry's schemes are: a scan of the installed packages'
+    entry points took 10 ms, paid by every inproc:// device opened)."""
     found = [ep for ep in entry_points(group=ENTRY_POINT_GROUP) if ep.name == name]
     if not found:
         raise TransportError(f"no device model registered as {name!r} in entry point group "
