@@ -21,6 +21,10 @@ from .errors import RCError, invalid_operation
 
 MAX_STACK_DEPTH = 32
 PALETTE_SIZE = 128
+_IDENTITY = np.eye(4)
+_IDENTITY.flags.writeable = False
+"""The palette's initial matrix, shared read-only: a palette entry is only ever replaced, and
+128 fresh np.eye(4) per context were a third of making one."""
 STACK_MODES = (RC_MODELVIEW, RC_PROJECTION, RC_TEXTURE)
 MODES = Enums.of("matrix mode", "RC_MODELVIEW RC_PROJECTION RC_TEXTURE RC_MATRIX_PALETTE_OES",
                  doc="RC_MATRIX_PALETTE_OES needs rcEnable(RC_MATRIX_PALETTE_OES), else "
@@ -56,7 +60,7 @@ class MatrixState:
     def __init__(self) -> None:
         self.stacks = {m: MatrixStack() for m in STACK_MODES}
         self.mode = RC_MODELVIEW
-        self.palette = [np.eye(4) for _ in range(PALETTE_SIZE)]
+        self.palette = [_IDENTITY] * PALETTE_SIZE
         self.palette_enabled = False
         self.palette_index = 0
 
