@@ -10,6 +10,11 @@ LINT_STAMP := $(VENV)/.lint-deps
 # jitted sources, in ~/.cache/rcsdk/numba), shared by make, the tests, the benches and a
 # user's scripts; NUMBA_CACHE_DIR in the environment overrides it.
 FAST := not slow and not oracle and not e2e
+# The suite runs on every core (pytest-xdist, in the test extra): each test file on one worker
+# (a module's servers, cluster or captured stream start once), the files of the slow, e2e and
+# oracle tests handed out first (conftest.py). `make test TEST_WORKERS=0` runs it in one process.
+TEST_WORKERS ?= auto
+XDIST := -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 # Every variant's kernels, compiled ahead in parallel processes (2 at a time) for the
 # targets whose tests use them all; about a second when the cache is warm. f24x first: its
 # kernels take longest, and each texture set waits for its plain set (rcdevice_sim/warmup.py).
@@ -40,7 +45,7 @@ demo: $(STAMP)
 
 test: $(STAMP) $(ORACLE_STAMP)
 	$(WARMUP_ALL)
-	$(PY) -m pytest
+	$(PY) -m pytest $(XDIST)
 
 # ruff over the repository, mypy over the host-side packages (settings in pyproject.toml).
 $(LINT_STAMP): pyproject.toml | $(STAMP)
@@ -51,10 +56,10 @@ lint: $(LINT_STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m mypy
 
-# The fast subset (no cold compile, no oracle, no server processes): under a minute warm.
+# The fast subset (no cold compile, no oracle, no server processes), on every core.
 check: $(STAMP)
 	$(WARMUP_ALL)
-	$(PY) -m pytest -m "$(FAST)"
+	$(PY) -m pytest $(XDIST) -m "$(FAST)"
 
 
 # Compile the kernels of every variant ahead, two processes at a time.

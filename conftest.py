@@ -15,6 +15,13 @@ programs does not fail the suite.
 
 ``soak`` (a fixture): True under ``RCSDK_SOAK=1`` (``make soak``): tests marked ``soak`` run
 their long version (more fuzz frames, more seeds) then.
+
+Under pytest-xdist (``make test`` and ``make check`` run ``-n auto --dist loadfile
+--no-loadscope-reorder``: each file on one worker, so a module's servers, cluster or captured
+stream start once), the files with a test that ``make check`` leaves out (``slow``, ``e2e``,
+``oracle``: the cold compile of tests/test_startup.py, the server processes) are handed out
+first, in collection order, so that the workers finish together instead of one running a
+40-second test at the end while the other waits. A run without workers keeps pytest's order.
 """
 from __future__ import annotations
 
@@ -27,6 +34,8 @@ ROOT = pathlib.Path(__file__).resolve().parent
 BY_FOLDER = {ROOT / "tests" / "oracle": "oracle"}
 SOAK_ENV = "RCSDK_SOAK"
 SDK_ENV = ("RC_DEVICE", "RC_PRECISION", "RC_COMPAT", "RC_CAPTURE", "RC_ERROR_CHECKING")
+LONG_MARKERS = ("slow", "e2e", "oracle")
+"""The markers of the tests ``make check`` leaves out: their files go first to the workers."""
 
 
 def pytest_configure(config) -> None:
@@ -40,6 +49,9 @@ def pytest_collection_modifyitems(config, items) -> None:
         for folder, marker in BY_FOLDER.items():
             if folder in path.parents:
                 item.add_marker(marker)
+    if hasattr(config, "workerinput"):  # an xdist worker: every worker sorts alike
+        long_files = {item.path for item in items if any(item.get_closest_marker(m) for m in LONG_MARKERS)}
+        items.sort(key=lambda item: item.path not in long_files)  # stable: a file's order kept
 
 
 @pytest.fixture(scope="session")
