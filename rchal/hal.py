@@ -66,15 +66,10 @@ class Hal:
         return block.unpack(self.read_words(block.offset(index), block.dwords))
 
     def read_field(self, block: Block, name: str, index: int = 0) -> float | int:
+        """The field's value as ``Block.unpack`` gives it (f24 fields as floats), from the one
+        DWORD that holds it (a poll of a status field reads and decodes nothing else)."""
         f = block.field(name)
-        word = self.read32(block.offset(index) + f.offset)
-        return block.unpack(self._one_word(block, f.word, word))[name]
-
-    @staticmethod
-    def _one_word(block: Block, word_index: int, word: int) -> np.ndarray:
-        words = np.zeros(block.dwords, dtype=np.uint32)
-        words[word_index] = word
-        return words
+        return f.value(self.read32(block.offset(index) + f.offset))
 
     def wait_for(self, block: Block, name: str, value: int, timeout: float,
                  index: int = 0, poll: float = 0.0005) -> float:

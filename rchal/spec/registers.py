@@ -49,6 +49,11 @@ class Field:
     def msb(self) -> int:
         return self.lsb + self.width - 1
 
+    def value(self, word: int) -> float | int:
+        """The field's value in ``word``, the DWORD that holds it (f24 fields as floats)."""
+        raw = (int(word) & self.mask) >> self.lsb
+        return f24_decode(raw) if self.kind == F24 else raw
+
 
 @dataclass(frozen=True)
 class Block:
@@ -123,8 +128,7 @@ class Block:
             raise ValueError(f"{self.name}: expected {self.dwords} DWORDs, got {w.size}")
         out: dict[str, float | int] = {}
         for f in self.fields:
-            raw = (int(w[f.word]) & f.mask) >> f.lsb
-            out[f.name] = f24_decode(raw) if f.kind == F24 else raw
+            out[f.name] = f.value(w[f.word])
         return out
 
 
