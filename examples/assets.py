@@ -30,6 +30,8 @@ import numpy as np
 # --- meshes -------------------------------------------------------------------------
 
 SPHERE_STACKS, SPHERE_SLICES = 16, 32  # the guide's sphere.h / earth.h: 2880 vertices
+NOISE = 1e-9
+"""Below this a unit normal's component is rounding noise (float32 would keep ~1e-18)."""
 
 
 @functools.lru_cache(maxsize=None)
@@ -66,6 +68,10 @@ def _uv_sphere(stacks: int, slices: int):
         np.add.at(acc, key.reshape(-1, 3)[:, c], fn * np.arccos(np.clip(cosang, -1, 1))[:, None])
     nrm = acc[key]
     nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    # components that are 0 on paper come out as float64 rounding noise (~1e-18) whose
+    # value depends on numpy's SIMD paths (its AVX-512 arccos differs from libm's in the last
+    # bit), which made the golden streams' vertex data CPU-dependent: they are 0
+    nrm[np.abs(nrm) < NOISE] = 0.0
     out = tuple(np.ascontiguousarray(a, dtype=np.float32) for a in (pos, nrm, uv))
     for a in out:
         a.setflags(write=False)
