@@ -13,7 +13,7 @@ whatever the load. numba saves a
 cache entry by reading a function's index, adding the entry and writing the index back, so
 two processes saving entries of one function at the same instant could pair an index entry
 with the other's data file: the children take a file lock around each save
-(``locked_saves``). A child that succeeds leaves a mark (``.warm-<spec>``) in the cache
+(``locked_saves``). A child that succeeds leaves a mark (``.warm-<spec>-<checkout>``) in the cache
 folder; a mark there means the set is compiled for these sources (the folder is keyed by
 them) in this checkout (the mark names it), so a second warmup starts no process and costs
 about a second.

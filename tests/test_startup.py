@@ -19,6 +19,7 @@ import sys
 
 import pytest
 
+from rcdevice_sim.warmup import mark
 from rcsdk.jitcache import cache_dir, source_key
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -76,8 +77,8 @@ def test_cold_compiles_show_the_line_warm_runs_do_not(tmp_path):
     assert warm.returncode == 0, warm.stderr
     assert "the device kernels for f24 and f32: found in the cache" in warm.stderr, warm.stderr
     assert "the device kernels for f24 and f32 with the texture unit: found in the cache" in warm.stderr
-    assert sorted(p.name for p in folder.glob(".warm-*")) == [".warm-device-f24-notex",
-                                                              ".warm-device-f24-tex"]
+    assert sorted(p.name for p in folder.glob(".warm-*")) == sorted(
+        mark(str(folder), spec).name for spec in ("device:f24,notex", "device:f24,tex"))
     again = _run([sys.executable, "-m", "rcdevice_sim", "warmup", "--device-only"], env)
     assert again.returncode == 0, again.stderr
     assert again.stderr.strip() == f"warmup: the 2 kernel sets are in the cache {folder}"
