@@ -315,7 +315,7 @@ def _decode_nodes(b: np.ndarray):
 
 def _decode_triangles(b: np.ndarray):
     w = b.view(np.uint32)
-    raw = np.stack([TRIANGLE.raw(w, k) for k in TRI_COEFFICIENTS], axis=1)
+    raw = TRIANGLE.raw_run(w, TRI_COEFFICIENTS)
     flags = sum(TRIANGLE.raw(w, name) << bit for bit, name in enumerate(TRI_FLAG_BITS))
     return (np.ascontiguousarray(f24_decode_array(raw)), TRIANGLE.raw(w, "axis").astype(np.int32),
             TRIANGLE.raw(w, "mat_index").astype(np.int32), flags.astype(np.int32), raw,
@@ -324,7 +324,7 @@ def _decode_triangles(b: np.ndarray):
 
 def _decode_info(b: np.ndarray):
     w = b.view(np.uint32)
-    raw = np.stack([PRIMITIVE_INFO.raw(w, k) for k in INFO_VALUES], axis=1)
+    raw = PRIMITIVE_INFO.raw_run(w, INFO_VALUES)
     vals = f24_decode_array(raw)
     return (np.ascontiguousarray(vals[:, :9]), np.ascontiguousarray(vals[:, 9:15]),
             np.ascontiguousarray(vals[:, 15]), raw)

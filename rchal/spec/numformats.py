@@ -39,13 +39,13 @@ def f24_encode_array(x: np.ndarray) -> np.ndarray:
 
 def f24_decode_array(w: np.ndarray) -> np.ndarray:
     """Decode f24 words (low 24 bits of each element) to float32 values."""
-    w = np.asarray(w, dtype=np.uint32) & F24_MASK
-    s = (w >> 23) & 1
-    e = (w >> 16) & 0x7F
-    m = w & 0xFFFF
-    bits = (s << 31) | ((e + 64) << 23) | (m << 7)
-    out = np.where(w == 0, np.uint32(0), bits).astype(np.uint32)
-    return out.view(np.float32)
+    w = np.asarray(w, dtype=np.uint32) & np.uint32(F24_MASK)
+    # exponent and fraction move up together: ((e << 16 | m) + (64 << 16)) << 7 is
+    # (e + 64) << 23 | m << 7, and e + 64 <= 191 never reaches the sign bit
+    bits = (w & np.uint32(F24_MAX_MAG)) + np.uint32(64 << 16)
+    bits <<= np.uint32(7)
+    bits |= (w & np.uint32(F24_SIGN)) << np.uint32(8)
+    return np.where(w == 0, np.uint32(0), bits).view(np.float32)
 
 
 def f24_quantize_array(x: np.ndarray) -> np.ndarray:

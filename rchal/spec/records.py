@@ -102,13 +102,34 @@ class Record:
 
     def raw(self, words: np.ndarray, name: str) -> np.ndarray:
         """Raw bits of one field of every record in ``words`` ((N, dwords) or flat)."""
-        w = np.asarray(words, dtype=np.uint32).reshape(-1, self.dwords).astype(np.uint64)
+        w = np.asarray(words, dtype=np.uint32).reshape(-1, self.dwords)
         f = self.field(name)
         word, shift = divmod(f.bit, 32)
-        v = w[:, word] >> np.uint64(shift)
+        v = w[:, word].astype(np.uint64) >> np.uint64(shift)   # only the DWORDs the field is in
         if shift + f.width > 32:
-            v |= w[:, word + 1] << np.uint64(32 - shift)
+            v |= w[:, word + 1].astype(np.uint64) << np.uint64(32 - shift)
         return (v & np.uint64((1 << f.width) - 1)).astype(np.uint32)
+
+    def raw_run(self, words: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
+        """(N, k) raw bits of the fields ``names``, which lie back to back in the stream,
+        all of one width, from a byte boundary and whole bytes wide (such as a run of f24
+        fields): read from the records' bytes in one pass instead of field by field."""
+        fs = [self.field(n) for n in names]
+        f0 = fs[0]
+        if f0.bit % 8 or f0.width % 8 or f0.width > 32 or any(
+                f.width != f0.width or f.bit != f0.bit + i * f0.width for i, f in enumerate(fs)):
+            raise ValueError(f"{self.name}: fields {', '.join(names)} are not a byte-aligned run "
+                             f"of fields of one width of whole bytes (at most 32 bits)")
+        b = np.ascontiguousarray(words, dtype="<u4").reshape(-1).view(np.uint8)
+        n, nb, start = b.size // self.size, f0.width // 8, f0.bit // 8
+        if n == 0:
+            return np.zeros((0, len(fs)), dtype=np.uint32)
+        if start + nb * (len(fs) - 1) + 4 > self.size:   # the last field's DWORD read runs past
+            b = np.concatenate([b, np.zeros(4, np.uint8)])
+        # a little-endian DWORD read at each field's first byte (unaligned, strided), masked
+        at = np.ndarray((n, len(fs)), dtype="<u4", buffer=b, offset=start,
+                        strides=(self.size, nb))
+        return at & np.uint32((1 << f0.width) - 1) if f0.width < 32 else at.astype(np.uint32)
 
     def unpack(self, words: np.ndarray) -> dict[str, np.ndarray]:
         """Every field of every record: f24 and f32 fields as float32, the others as uint32."""

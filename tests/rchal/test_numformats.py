@@ -84,3 +84,16 @@ def test_fixed_point_is_signed():
     assert fixed_to_float(-0x8000) == -0.5
     assert float_to_fixed(-1.5) == -0x18000
     assert float_to_fixed(1.99999) == 0x1FFFF
+
+
+def test_every_pattern_decodes_to_its_value():
+    """All 2**24 patterns against the fact sheet's formula (sign, 7-bit exponent biased by 63,
+    16-bit fraction with a hidden one; only the all-zero pattern is 0), bits above 24 ignored."""
+    w = np.arange(1 << 24, dtype=np.uint32)
+    s, e, m = w >> 23, (w >> 16) & 0x7F, w & 0xFFFF
+    expect = np.where(s == 1, -1.0, 1.0) * np.ldexp(1.0 + m / 65536.0, e.astype(np.int64) - 63)
+    expect[0] = 0.0
+    got = f24_decode_array(w)
+    assert got.dtype == np.float32
+    assert np.array_equal(got.astype(np.float64), expect)
+    assert np.array_equal(f24_decode_array(w | np.uint32(0xFF000000)), got)

@@ -1,9 +1,11 @@
 """Memory records packed against byte images computed by hand from HARDWARE.md section 4."""
 import numpy as np
+import pytest
 from hypothesis import given, strategies as st
 
-from rchal.spec.records import (GROUP_BOX, KD_NODE, LIST_ENTRY, PRIMITIVE_INFO, TRANSMIT, TRIANGLE,
-                                mip_level_offset, texel_index)
+from rchal.spec.records import (GROUP_BOX, INFO_VALUES, KD_NODE, LIST_ENTRY, PRIMITIVE_INFO,
+                                TRANSMIT, TRI_COEFFICIENTS, TRIANGLE, mip_level_offset,
+                                texel_index)
 from rchal.spec.numformats import f24_quantize_array
 
 U = np.uint32
@@ -98,3 +100,22 @@ def test_mip_offsets():
     assert mip_level_offset(1, 6, 5) == 2048
     assert mip_level_offset(2, 6, 5) == 2048 + 512
     assert mip_level_offset(3, 6, 5) == 2048 + 512 + 128
+
+
+@pytest.mark.parametrize("record, names", [(TRIANGLE, TRI_COEFFICIENTS), (PRIMITIVE_INFO, INFO_VALUES),
+                                           (GROUP_BOX, ("max_z", "max_y", "min_z"))],
+                         ids=lambda v: getattr(v, "name", None) or "fields")
+@pytest.mark.parametrize("n", [0, 1, 7])
+def test_raw_run_equals_field_by_field(record, names, n):
+    """The one-pass read of a run of fields gives each field's raw bits, the last record's too."""
+    w = np.random.default_rng(n).integers(0, 2**32, size=(n, record.dwords), dtype=np.uint32)
+    expect = np.stack([record.raw(w, k) for k in names], axis=1).reshape(n, len(names))
+    got = record.raw_run(w, names)
+    assert got.dtype == np.uint32 and got.shape == (n, len(names))
+    assert np.array_equal(got, expect)
+
+
+@pytest.mark.parametrize("names", [("bd", "bnu"), ("bd", "mat_index"), ("mat_index", "axis")])
+def test_raw_run_refuses_fields_that_are_not_a_byte_run(names):
+    with pytest.raises(ValueError, match="not a byte-aligned run"):
+        TRIANGLE.raw_run(np.zeros((2, TRIANGLE.dwords), np.uint32), names)
