@@ -43,6 +43,23 @@ def _homogeneous(v: np.ndarray) -> np.ndarray:
     return out
 
 
+BLAS_ROWS = 8192
+"""Rows per matrix product in ``_times_transposed``: OpenBLAS runs a product of M x N x K on
+one thread when M*N*K <= 4 * 65536, so 8192 rows of a 4x4 (or 3x3) product never wake its
+threads. Woken, they contend with numba's for the machine's cores (a 196k-vertex draw:
+80-180 ms under load instead of 3 ms); the same kernel still computes every row, so the
+values are bit for bit those of one ``v @ m.T``."""
+
+
+def _times_transposed(v: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """``v @ m.T`` for rows ``v`` (U, K) and a K x K matrix ``m``, BLAS_ROWS rows at a time."""
+    out = np.empty((len(v), m.shape[0]), dtype=np.result_type(v, m))
+    mt = m.T
+    for s in range(0, len(v), BLAS_ROWS):
+        out[s:s + BLAS_ROWS] = v[s:s + BLAS_ROWS] @ mt
+    return out
+
+
 def _project(h: np.ndarray) -> np.ndarray:
     w = h[:, 3:4]
     return np.where((w != 0) & (w != 1), h[:, :3] / np.where(w == 0, 1, w), h[:, :3])
@@ -156,9 +173,9 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
         mv = ctx.matrices.modelview
         if ctx.compat.has("singular_modelview") and not _invertible(mv):
             mv = np.eye(4)  # the vendor uses positions and normals untransformed
-        world = _project(pos @ mv.T)
+        world = _project(_times_transposed(pos, mv))
         if nrm is not None:
-            nrm = nrm @ normal_matrix(mv).T
+            nrm = _times_transposed(nrm, normal_matrix(mv))
     else:
         world = _project(np.einsum("uij,uj->ui", skin[0], pos))
         if nrm is not None:
@@ -174,7 +191,7 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
         s_ = tc[:, 0] * tm[0, 0] + tc[:, 1] * tm[0, 1]
         uv = np.stack([s_, s_ * tm[1, 0] + tc[:, 1] * tm[1, 1]], axis=1)
     else:
-        st = tc @ tm.T
+        st = _times_transposed(tc, tm)
         q = st[:, 3:4]
         uv = np.where(q != 0, st[:, :2] / np.where(q == 0, 1, q), st[:, :2])
     if not args.finite(uv):
