@@ -5,6 +5,7 @@ import pytest
 
 from rcapi import *  # noqa: F401,F403
 from rcapi.assembly import triangles
+from rcapi.draw import BLAS_ROWS, _times_transposed
 from rcddk.scene import FLAG_TEXTURE_ONLY, FLAG_TRANSMITTANCE_SHADOW
 from .rcapi_state import no_error, snapshot
 
@@ -123,3 +124,13 @@ def test_static_and_dynamic_scene(ctx):
     assert len(ctx.last_frame.triangles) == 0
     rcStaticSceneEnd()                                     # not inside Begin: nothing
     no_error(ctx)
+
+
+@pytest.mark.parametrize("rows", [0, 1, BLAS_ROWS - 1, BLAS_ROWS, BLAS_ROWS + 1, 3 * BLAS_ROWS + 5])
+@pytest.mark.parametrize("k", [3, 4])
+def test_transforms_in_blocks_equal_one_product(rows, k):
+    """The blocked ``v @ m.T`` gives the one product's values, bit for bit, at every block edge."""
+    rng = np.random.default_rng(rows + k)
+    v, m = rng.normal(size=(rows, k)), rng.normal(size=(k, k))
+    got = _times_transposed(v, m)
+    assert got.shape == (rows, k) and np.array_equal(got, v @ m.T)
