@@ -44,19 +44,22 @@ def _homogeneous(v: np.ndarray) -> np.ndarray:
 
 
 BLAS_ROWS = 8192
-"""Rows per matrix product in ``_times_transposed``: OpenBLAS runs a product of M x N x K on
-one thread when M*N*K <= 4 * 65536, so 8192 rows of a 4x4 (or 3x3) product never wake its
-threads. Woken, they contend with numba's for the machine's cores (a 196k-vertex draw:
-80-180 ms under load instead of 3 ms); the same kernel still computes every row, so the
-values are bit for bit those of one ``v @ m.T``."""
+"""Rows per matrix product in ``_times_transposed``, at least and fewer than twice: OpenBLAS
+runs a product of M x N x K on one thread when M*N*K <= 4 * 65536, which 16383 rows of a 4x4
+(or 3x3) product are. Woken, its threads contend with numba's for the machine's cores (a
+196k-vertex draw: 50-80 ms instead of 2 ms, and the kd-tree build after it slower).
+No block is smaller than BLAS_ROWS rows unless it is the whole array: a product of one row
+goes to another BLAS routine, whose sums round otherwise (tests/rcapi/test_draw.py)."""
 
 
 def _times_transposed(v: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """``v @ m.T`` for rows ``v`` (U, K) and a K x K matrix ``m``, BLAS_ROWS rows at a time."""
+    """``v @ m.T`` for rows ``v`` (U, K) and a K x K matrix ``m``, in blocks of BLAS_ROWS to
+    2 * BLAS_ROWS - 1 rows (the last takes the remainder), bit for bit the one product."""
     out = np.empty((len(v), m.shape[0]), dtype=np.result_type(v, m))
     mt = m.T
-    for s in range(0, len(v), BLAS_ROWS):
-        out[s:s + BLAS_ROWS] = v[s:s + BLAS_ROWS] @ mt
+    edges = [*range(0, max(len(v) // BLAS_ROWS, 1) * BLAS_ROWS, BLAS_ROWS), len(v)]
+    for s, e in zip(edges[:-1], edges[1:]):
+        out[s:e] = v[s:e] @ mt
     return out
 
 

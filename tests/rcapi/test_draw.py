@@ -126,11 +126,17 @@ def test_static_and_dynamic_scene(ctx):
     no_error(ctx)
 
 
-@pytest.mark.parametrize("rows", [0, 1, BLAS_ROWS - 1, BLAS_ROWS, BLAS_ROWS + 1, 3 * BLAS_ROWS + 5])
+EDGE_ROWS = [0, 1, 2, 5, BLAS_ROWS - 1, BLAS_ROWS, BLAS_ROWS + 1, BLAS_ROWS + 2,
+             2 * BLAS_ROWS - 1, 2 * BLAS_ROWS, 2 * BLAS_ROWS + 1, 3 * BLAS_ROWS + 5, 24 * BLAS_ROWS + 1]
+
+
+@pytest.mark.parametrize("rows", EDGE_ROWS + [int(r) for r in np.random.default_rng(16).integers(0, 60000, 12)])
 @pytest.mark.parametrize("k", [3, 4])
-def test_transforms_in_blocks_equal_one_product(rows, k):
-    """The blocked ``v @ m.T`` gives the one product's values, bit for bit, at every block edge."""
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_transforms_in_blocks_equal_one_product(rows, k, dtype):
+    """The blocked ``v @ m.T`` gives the one product's values, bit for bit, at every block
+    edge (a block of one row would not: BLAS's matrix-vector routine rounds otherwise)."""
     rng = np.random.default_rng(rows + k)
-    v, m = rng.normal(size=(rows, k)), rng.normal(size=(k, k))
+    v, m = (rng.normal(size=(rows, k)) * 100).astype(dtype), rng.normal(size=(k, k))
     got = _times_transposed(v, m)
     assert got.shape == (rows, k) and np.array_equal(got, v @ m.T)
