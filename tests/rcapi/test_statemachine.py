@@ -188,9 +188,12 @@ class ApiMachine(RuleBasedStateMachine):
             # the vertices of the mode's complete primitives are read; a partial one reads none
             used = {RC_TRIANGLES: count // 3 * 3, RC_QUADS: count // 4 * 4}.get(mode, count if count >= 3 else 0)
             if a.enabled and a.pointer is not None and used:
-                nbytes = a.pointer.nbytes
+                # the float32 data is converted to the declared type (rcapi.typed's dtype
+                # rule): as RC_SHORT its 24 values hold 48 bytes, not the array's 96
+                itemsize = 4 if a.type == RC_FLOAT else 2
+                nbytes = a.pointer.size * itemsize
                 last = first + used - 1
-                if last * a.effective_stride + a.size * 4 * (1 if a.type == RC_FLOAT else 0.5) > nbytes:
+                if last * a.effective_stride + a.size * itemsize > nbytes:
                     expect = RC_INVALID_VALUE
         self.call("rcDrawArrays", mode, first, count, expect=expect)
 
