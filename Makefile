@@ -12,8 +12,11 @@ LINT_STAMP := $(VENV)/.lint-deps
 FAST := not slow and not oracle and not e2e
 # The suite runs on every core (pytest-xdist, in the test extra): each test file on one worker
 # (a module's servers, cluster or captured stream start once), the files of the slow, e2e and
-# oracle tests handed out first (conftest.py). `make test TEST_WORKERS=0` runs it in one process.
-TEST_WORKERS ?= auto
+# oracle tests handed out first (conftest.py). Two workers per core: many tests wait on a
+# link, a server or a timeout, and the others' work fills that time (2 cores: 4 workers
+# 90-102 s, 2 workers 100-129 s, docs/performance.md). `make test TEST_WORKERS=0` runs it in
+# one process.
+TEST_WORKERS ?= $(shell expr $$(nproc 2>/dev/null || echo 1) \* 2)
 XDIST := -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 # Every variant's kernels, compiled ahead in parallel processes (2 at a time) for the
 # targets whose tests use them all; about a second when the cache is warm. f24x first: its

@@ -16,7 +16,7 @@ programs does not fail the suite.
 ``soak`` (a fixture): True under ``RCSDK_SOAK=1`` (``make soak``): tests marked ``soak`` run
 their long version (more fuzz frames, more seeds) then.
 
-Under pytest-xdist (``make test`` and ``make check`` run ``-n auto --dist loadfile
+Under pytest-xdist (``make test`` and ``make check`` run ``-n <2 x cores> --dist loadfile
 --no-loadscope-reorder``: each file on one worker, so a module's servers, cluster or captured
 stream start once), the files with a test that ``make check`` leaves out (``slow``, ``e2e``,
 ``oracle``: the cold compile of tests/test_startup.py, the server processes) are handed out
