@@ -2,11 +2,12 @@
 warmup's marks.
 
 A temporary ``XDG_CACHE_HOME`` (the SDK's own choice of folder, no ``NUMBA_CACHE_DIR``)
-holds a copy of this checkout's shared cache folder without the kd-tree builder's entries
-and without ``render_tiles`` (the device's parallel frame loop, a small function over the
-cached tile kernel), so the cold part is a real compile of both kinds at a fraction of the
-cost of compiling everything (when the shared folder is empty, everything compiles here,
-only slower). A user's script (two RCFramework examples, textured and not) shows the
+holds a copy of this checkout's shared cache folder without the entries of the kd-tree
+builder's ``assemble`` (its last step, a second of compile) and of ``render_tiles`` (the
+device's parallel frame loop, a small function over the cached tile kernel), so the cold
+part is a real compile of both kinds at a fraction of the cost of compiling everything
+(when the shared folder is empty, everything compiles here, only slower; the whole
+kd-tree builder left out cost 15-30 s of CPU, the longest test of the suite). A user's script (two RCFramework examples, textured and not) shows the
 compile line naming the kd-tree builder and the device kernels; the same script again
 compiles nothing and shows no line; ``warmup --device-only`` then finds every device set in
 the cache and leaves its marks, and a second warmup starts no process.
@@ -23,8 +24,9 @@ from rcdevice_sim.warmup import mark
 from rcsdk.jitcache import cache_dir, source_key
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-KDTREE_ENTRIES = "kdtree_"
-"""numba names a cache subfolder after the folder of the jitted sources: the kd-tree package's."""
+LEFT_OUT = ("assemble.assemble-*", "pipeline.render_tiles-*")
+"""The cache entries not copied (numba names an entry after its module and function), so
+that one kd-tree function and one device function compile cold."""
 pytestmark = pytest.mark.slow
 TIMEOUT_S = 1800
 
@@ -49,9 +51,8 @@ def _partial_copy(shared: pathlib.Path, folder: pathlib.Path) -> None:
     if not shared.is_dir():
         return
     for sub in shared.iterdir():
-        if sub.is_dir() and not sub.name.startswith(KDTREE_ENTRIES):
-            shutil.copytree(sub, folder / sub.name,
-                            ignore=shutil.ignore_patterns("pipeline.render_tiles-*"))
+        if sub.is_dir():
+            shutil.copytree(sub, folder / sub.name, ignore=shutil.ignore_patterns(*LEFT_OUT))
 
 
 def test_cold_compiles_show_the_line_warm_runs_do_not(tmp_path):
