@@ -7,10 +7,11 @@ builder's ``assemble`` (its last step, a second of compile) and of ``render_tile
 device's parallel frame loop, a small function over the cached tile kernel), so the cold
 part is a real compile of both kinds at a fraction of the cost of compiling everything
 (when the shared folder is empty, everything compiles here, only slower; the whole
-kd-tree builder left out cost 15-30 s of CPU, the longest test of the suite). A user's script (two RCFramework examples, textured and not) shows the
-compile line naming the kd-tree builder and the device kernels; the same script again
-compiles nothing and shows no line; ``warmup --device-only`` then finds every device set in
-the cache and leaves its marks, and a second warmup starts no process.
+kd-tree builder left out cost 15-30 s of CPU, the longest test of the suite). A user's
+script (two RCFramework examples, textured and not) shows the compile line naming the
+kd-tree builder and the device kernels; the same script again compiles nothing and shows no
+line; ``warmup --device-only`` then finds every device set in the cache and leaves its
+marks, and a second warmup starts no process.
 """
 import os
 import pathlib
