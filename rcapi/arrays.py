@@ -174,10 +174,14 @@ def gather(raw: np.ndarray, offset: int, stride: int, size: int, dtype: np.dtype
 
     A strided view of ``raw`` holds one row per vertex up to the largest index (numpy checks
     that it fits); taking the rows copies only the values, where a gather of byte positions
-    built an index array eight times the size of the data.
+    built an index array eight times the size of the data. Indices that are a run (the
+    usual draw) give a view of the rows instead of a copy: ``read`` converts what it gets.
     """
     rows = np.ndarray((int(indices.max()) + 1, size), dtype=dtype, buffer=np.ascontiguousarray(raw),
                       offset=offset, strides=(stride, dtype.itemsize))
+    first = int(indices[0])
+    if int(indices[-1]) - first == len(indices) - 1 and (np.diff(indices) == 1).all():
+        return rows[first:first + len(indices)]
     return rows[indices]
 
 

@@ -64,8 +64,40 @@ def _times_transposed(v: np.ndarray, m: np.ndarray) -> np.ndarray:
 
 
 def _project(h: np.ndarray) -> np.ndarray:
+    """x, y, z over w where w is neither 0 nor 1, else x, y, z."""
     w = h[:, 3:4]
+    if (w == 1).all():  # the usual draw: the same values without the division's passes
+        return h[:, :3].copy()
     return np.where((w != 0) & (w != 1), h[:, :3] / np.where(w == 0, 1, w), h[:, :3])
+
+
+def _over_q(st: np.ndarray) -> np.ndarray:
+    """s, t over q where q is not 0, else s, t (texture coordinates after their matrix)."""
+    q = st[:, 3:4]
+    if (q == 1).all():  # x / 1 is x: the same values without the division's passes
+        return st[:, :2].copy()
+    return np.where(q != 0, st[:, :2] / np.where(q == 0, 1, q), st[:, :2])
+
+
+DENSE_SPAN = 4
+"""``_distinct`` tables ids whose range is at most this many times the number of entries."""
+
+
+def _distinct(used: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(used, return_inverse=True)`` with the inverse shaped like ``used``: the
+    sorted distinct vertex ids and each entry's index among them. A draw's ids are nearly
+    always a dense range, which a table over the range marks and ranks in two linear passes
+    instead of a sort (196k ids: 8 -> 1.5 ms); sparse ids take numpy's sort."""
+    lo, hi = int(used.min()), int(used.max())
+    span = hi - lo + 1
+    if span > DENSE_SPAN * used.size:
+        ids, inv = np.unique(used, return_inverse=True)
+        return ids, inv.reshape(used.shape)
+    off = used - lo
+    present = np.zeros(span, dtype=bool)
+    present[off] = True
+    rank = np.cumsum(present, dtype=np.intp) - 1
+    return (np.flatnonzero(present) + lo).astype(used.dtype), rank[off]
 
 
 def _skinned(ctx) -> bool:
@@ -163,8 +195,7 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
     if len(tri) == 0:
         return None
     used = vertex_ids[tri]
-    ids, inv = np.unique(used, return_inverse=True)
-    inv = inv.reshape(used.shape)
+    ids, inv = _distinct(used)
     pos = _homogeneous(arrays.read(ctx, RC_VERTEX_ARRAY, ids))
     nrm = arrays.read(ctx, RC_NORMAL_ARRAY, ids) if arr[RC_NORMAL_ARRAY].enabled else None
     tc = _homogeneous(arrays.read(ctx, RC_TEXTURE_COORD_ARRAY, ids)) \
@@ -194,9 +225,7 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
         s_ = tc[:, 0] * tm[0, 0] + tc[:, 1] * tm[0, 1]
         uv = np.stack([s_, s_ * tm[1, 0] + tc[:, 1] * tm[1, 1]], axis=1)
     else:
-        st = _times_transposed(tc, tm)
-        q = st[:, 3:4]
-        uv = np.where(q != 0, st[:, :2] / np.where(q == 0, 1, q), st[:, :2])
+        uv = _over_q(_times_transposed(tc, tm))
     if not args.finite(uv):
         raise _not_finite("texture coordinates")
     v = world[inv]

@@ -5,7 +5,8 @@ import pytest
 
 from rcapi import *  # noqa: F401,F403
 from rcapi.assembly import triangles
-from rcapi.draw import BLAS_ROWS, _times_transposed
+from rcapi.arrays import gather
+from rcapi.draw import BLAS_ROWS, DENSE_SPAN, _distinct, _over_q, _project, _times_transposed
 from rcddk.scene import FLAG_TEXTURE_ONLY, FLAG_TRANSMITTANCE_SHADOW
 from .rcapi_state import no_error, snapshot
 
@@ -140,3 +141,63 @@ def test_transforms_in_blocks_equal_one_product(rows, k, dtype):
     v, m = (rng.normal(size=(rows, k)) * 100).astype(dtype), rng.normal(size=(k, k))
     got = _times_transposed(v, m)
     assert got.shape == (rows, k) and np.array_equal(got, v @ m.T)
+
+
+def _id_cases():
+    rng = np.random.default_rng(9)
+    yield "one", np.array([[7]], np.int64)
+    yield "a run", np.arange(30, 30 + 3 * 500, dtype=np.int64).reshape(-1, 3)
+    yield "a strip's reuse", np.array([[0, 1, 2], [2, 1, 3], [2, 3, 4]], np.uint32)
+    yield "shuffled with repeats", rng.integers(100, 400, (700, 3)).astype(np.uint16)
+    yield "gaps, still dense", (rng.integers(0, 90, (40, 3)) * 2 + 5).astype(np.int64)
+    yield "sparse", np.array([[0, 10 ** 9, 5], [5, 0, 77]], np.int64)
+    n = 64
+    yield "span at the table's limit", np.array([[0, DENSE_SPAN * 3 * n - 1, 1]] * n, np.int64)
+    yield "span past it", np.array([[0, DENSE_SPAN * 3 * n, 1]] * n, np.int64)
+
+
+@pytest.mark.parametrize("name,used", list(_id_cases()), ids=[c[0] for c in _id_cases()])
+def test_distinct_ids_are_numpys_unique(name, used):
+    """The table over a dense range and the sort give what np.unique gives: the same ids
+    (values and dtype) and the same inverse, shaped like the draw's triangles."""
+    ids, inv = _distinct(used)
+    want_ids, want_inv = np.unique(used, return_inverse=True)
+    assert ids.dtype == want_ids.dtype and np.array_equal(ids, want_ids)
+    assert inv.shape == used.shape and np.array_equal(inv, want_inv.reshape(used.shape))
+    assert np.array_equal(ids[inv], used)
+
+
+def test_perspective_divides_take_the_general_path_unless_every_w_is_1():
+    """_project and _over_q: the fast path for w (q) all 1 returns the same values as the
+    division, and a single other w (0, 2, -0.5, NaN) sends the whole array through it."""
+    rng = np.random.default_rng(3)
+    h = rng.normal(size=(50, 4)) * 10
+    h[:, 3] = 1.0
+    assert np.array_equal(_project(h), h[:, :3]) and np.array_equal(_over_q(h), h[:, :2])
+    for w in (0.0, 2.0, -0.5):
+        g = h.copy()
+        g[7, 3] = w
+        want = g[:, :3].copy()
+        if w != 0:
+            want[7] = g[7, :3] / w
+        assert np.array_equal(_project(g), want)
+        want_st = g[:, :2].copy()
+        if w != 0:
+            want_st[7] = g[7, :2] / w
+        assert np.array_equal(_over_q(g), want_st)
+    g = h.copy()
+    g[3, 3] = np.nan
+    assert np.isnan(_project(g)[3]).all() and np.isnan(_over_q(g)[3]).all()
+    assert np.array_equal(_project(g)[4:], h[4:, :3])
+
+
+@pytest.mark.parametrize("indices", [np.arange(4, 9), np.array([4, 5, 7, 8]), np.array([8, 7, 6, 5]),
+                                     np.array([2]), np.array([3, 3, 4])])
+def test_gather_reads_each_vertex_at_its_stride(indices):
+    """Rows of a strided interleaved buffer, as a run (a view) or any other index list,
+    against each vertex's bytes decoded one by one."""
+    stride, offset = 20, 8
+    raw = np.random.default_rng(1).integers(0, 256, offset + 10 * stride, dtype=np.uint8)
+    got = gather(raw, offset, stride, 3, np.dtype("<f4"), indices)
+    want = np.array([raw[offset + i * stride: offset + i * stride + 12].view("<f4") for i in indices])
+    assert np.array_equal(got, want, equal_nan=True)
