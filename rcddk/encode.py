@@ -98,12 +98,9 @@ def _by_chunks(n: int, record: Record, encode) -> np.ndarray:
 def field_run(record: Record, names: tuple[str, ...]) -> tuple[int, str]:
     """(first DWORD, kind) of the fields ``names`` of ``record``, which must lie back to back
     from a DWORD boundary, all f24 (24 bits each) or all f32 (32 bits)."""
-    fs = [record.field(nm) for nm in names]
-    f0 = fs[0]
-    run = (f0.bit % 32 == 0 and f0.kind in (F24, F32) and f0.width in (24, 32)
-           and all(f.kind == f0.kind and f.width == f0.width and f.bit == f0.bit + i * f0.width
-                   for i, f in enumerate(fs)))
-    if not run:
+    f0 = record.field(names[0])
+    if not (f0.bit % 32 == 0 and f0.kind in (F24, F32) and f0.width in (24, 32)
+            and all(record.field(nm).kind == f0.kind for nm in names) and record.is_run(names)):
         raise ValueError(f"{record.name}: fields {', '.join(names)} are not a DWORD-aligned run of "
                          f"equal f24 or f32 fields")
     return f0.bit // 32, f0.kind

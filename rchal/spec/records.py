@@ -110,24 +110,29 @@ class Record:
             v |= w[:, word + 1].astype(np.uint64) << np.uint64(32 - shift)
         return (v & np.uint64((1 << f.width) - 1)).astype(np.uint32)
 
-    def raw_run(self, words: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
-        """(N, k) raw bits of the fields ``names``, which lie back to back in the stream,
-        all of one width, from a byte boundary and whole bytes wide (such as a run of f24
-        fields): read from the records' bytes in one pass instead of field by field."""
+    def is_run(self, names: tuple[str, ...]) -> bool:
+        """The fields ``names`` lie back to back in the records' bit stream, in that order,
+        all of one width (a run, which the encoder and the decoder move at once)."""
         fs = [self.field(n) for n in names]
-        f0 = fs[0]
-        if f0.bit % 8 or f0.width % 8 or f0.width > 32 or any(
-                f.width != f0.width or f.bit != f0.bit + i * f0.width for i, f in enumerate(fs)):
+        return all(f.width == fs[0].width and f.bit == fs[0].bit + i * fs[0].width
+                   for i, f in enumerate(fs))
+
+    def raw_run(self, words: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
+        """(N, k) raw bits of the fields ``names``, a run (``is_run``) from a byte boundary
+        and whole bytes wide (such as a run of f24 fields): read from the records' bytes in
+        one pass instead of field by field."""
+        f0 = self.field(names[0])
+        if f0.bit % 8 or f0.width % 8 or f0.width > 32 or not self.is_run(names):
             raise ValueError(f"{self.name}: fields {', '.join(names)} are not a byte-aligned run "
                              f"of fields of one width of whole bytes (at most 32 bits)")
         b = np.ascontiguousarray(words, dtype="<u4").reshape(-1).view(np.uint8)
         n, nb, start = b.size // self.size, f0.width // 8, f0.bit // 8
         if n == 0:
-            return np.zeros((0, len(fs)), dtype=np.uint32)
-        if start + nb * (len(fs) - 1) + 4 > self.size:   # the last field's DWORD read runs past
+            return np.zeros((0, len(names)), dtype=np.uint32)
+        if start + nb * (len(names) - 1) + 4 > self.size:   # the last field's DWORD read runs past
             b = np.concatenate([b, np.zeros(4, np.uint8)])
         # a little-endian DWORD read at each field's first byte (unaligned, strided), masked
-        at = np.ndarray((n, len(fs)), dtype="<u4", buffer=b, offset=start,
+        at = np.ndarray((n, len(names)), dtype="<u4", buffer=b, offset=start,
                         strides=(self.size, nb))
         return at & np.uint32((1 << f0.width) - 1) if f0.width < 32 else at.astype(np.uint32)
 
