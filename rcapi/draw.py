@@ -63,20 +63,15 @@ def _times_transposed(v: np.ndarray, m: np.ndarray) -> np.ndarray:
     return out
 
 
-def _project(h: np.ndarray) -> np.ndarray:
-    """x, y, z over w where w is neither 0 nor 1, else x, y, z."""
+def _over_w(h: np.ndarray, n: int) -> np.ndarray:
+    """The first ``n`` columns of homogeneous rows ``h`` (U, 4) over their w where w is not 0,
+    else as they are: positions (n = 3) and texture coordinates over q (n = 2). x / 1 is x,
+    so rows whose w is 1 (every row of the usual draw: then no division at all) keep their
+    values."""
     w = h[:, 3:4]
-    if (w == 1).all():  # the usual draw: the same values without the division's passes
-        return h[:, :3].copy()
-    return np.where((w != 0) & (w != 1), h[:, :3] / np.where(w == 0, 1, w), h[:, :3])
-
-
-def _over_q(st: np.ndarray) -> np.ndarray:
-    """s, t over q where q is not 0, else s, t (texture coordinates after their matrix)."""
-    q = st[:, 3:4]
-    if (q == 1).all():  # x / 1 is x: the same values without the division's passes
-        return st[:, :2].copy()
-    return np.where(q != 0, st[:, :2] / np.where(q == 0, 1, q), st[:, :2])
+    if (w == 1).all():
+        return h[:, :n].copy()
+    return np.where(w != 0, h[:, :n] / np.where(w == 0, 1, w), h[:, :n])
 
 
 DENSE_SPAN = 4
@@ -207,11 +202,11 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
         mv = ctx.matrices.modelview
         if ctx.compat.has("singular_modelview") and not _invertible(mv):
             mv = np.eye(4)  # the vendor uses positions and normals untransformed
-        world = _project(_times_transposed(pos, mv))
+        world = _over_w(_times_transposed(pos, mv), 3)
         if nrm is not None:
             nrm = _times_transposed(nrm, normal_matrix(mv))
     else:
-        world = _project(np.einsum("uij,uj->ui", skin[0], pos))
+        world = _over_w(np.einsum("uij,uj->ui", skin[0], pos), 3)
         if nrm is not None:
             nrm = np.einsum("uij,uj->ui", skin[1], nrm)
     if not args.finite(world):
@@ -225,7 +220,7 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
         s_ = tc[:, 0] * tm[0, 0] + tc[:, 1] * tm[0, 1]
         uv = np.stack([s_, s_ * tm[1, 0] + tc[:, 1] * tm[1, 1]], axis=1)
     else:
-        uv = _over_q(_times_transposed(tc, tm))
+        uv = _over_w(_times_transposed(tc, tm), 2)
     if not args.finite(uv):
         raise _not_finite("texture coordinates")
     v = world[inv]

@@ -6,7 +6,7 @@ import pytest
 from rcapi import *  # noqa: F401,F403
 from rcapi.assembly import triangles
 from rcapi.arrays import gather
-from rcapi.draw import BLAS_ROWS, DENSE_SPAN, _distinct, _over_q, _project, _times_transposed
+from rcapi.draw import BLAS_ROWS, DENSE_SPAN, _distinct, _over_w, _times_transposed
 from rcddk.scene import FLAG_TEXTURE_ONLY, FLAG_TRANSMITTANCE_SHADOW
 from .rcapi_state import no_error, snapshot
 
@@ -168,27 +168,28 @@ def test_distinct_ids_are_numpys_unique(name, used):
 
 
 def test_perspective_divides_take_the_general_path_unless_every_w_is_1():
-    """_project and _over_q: the fast path for w (q) all 1 returns the same values as the
-    division, and a single other w (0, 2, -0.5, NaN) sends the whole array through it."""
+    """_over_w for positions and texture coordinates: the fast path for w (q) all 1 returns
+    the same values as the division, and a single other w (0, 2, -0.5, NaN) sends the whole
+    array through it."""
     rng = np.random.default_rng(3)
     h = rng.normal(size=(50, 4)) * 10
     h[:, 3] = 1.0
-    assert np.array_equal(_project(h), h[:, :3]) and np.array_equal(_over_q(h), h[:, :2])
+    assert np.array_equal(_over_w(h, 3), h[:, :3]) and np.array_equal(_over_w(h, 2), h[:, :2])
     for w in (0.0, 2.0, -0.5):
         g = h.copy()
         g[7, 3] = w
         want = g[:, :3].copy()
         if w != 0:
             want[7] = g[7, :3] / w
-        assert np.array_equal(_project(g), want)
+        assert np.array_equal(_over_w(g, 3), want)
         want_st = g[:, :2].copy()
         if w != 0:
             want_st[7] = g[7, :2] / w
-        assert np.array_equal(_over_q(g), want_st)
+        assert np.array_equal(_over_w(g, 2), want_st)
     g = h.copy()
     g[3, 3] = np.nan
-    assert np.isnan(_project(g)[3]).all() and np.isnan(_over_q(g)[3]).all()
-    assert np.array_equal(_project(g)[4:], h[4:, :3])
+    assert np.isnan(_over_w(g, 3)[3]).all() and np.isnan(_over_w(g, 2)[3]).all()
+    assert np.array_equal(_over_w(g, 3)[4:], h[4:, :3])
 
 
 @pytest.mark.parametrize("indices", [np.arange(4, 9), np.array([4, 5, 7, 8]), np.array([8, 7, 6, 5]),
