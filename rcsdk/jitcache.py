@@ -35,6 +35,8 @@ import tempfile
 import time
 from collections.abc import Mapping
 
+from . import jitwait
+
 JIT_SOURCES = ("rcdevice_sim", "rcddk/kdtree", "rchal/spec")
 """The folders whose sources key the cache: every jitted function lives in the first two
 (the device model, the kd-tree builder, which imports nothing else of rcddk), and the
@@ -109,7 +111,8 @@ def configure() -> pathlib.Path:
     """Point numba's cache at ``cache_dir()`` (once per process) and return the folder.
 
     Sets ``numba.config.CACHE_DIR`` and not the environment, so that a subprocess (a device
-    server, a test's copy of the sources) computes its own key from its own sources.
+    server, a test's copy of the sources) computes its own key from its own sources; a miss
+    there while a warmup compiles into the folder waits for the warmup (``rcsdk.jitwait``).
     """
     global _configured
     if _configured is not None:
@@ -123,5 +126,6 @@ def configure() -> pathlib.Path:
             path.mkdir(parents=True, exist_ok=True)
         prune(path)
     config.CACHE_DIR = str(path)
+    jitwait.install(path)
     _configured = path
     return path

@@ -1,0 +1,146 @@
+"""A process that misses the SDK's kernel cache while a warmup compiles into it waits for the
+warmup's entry instead of compiling the same kernel a second time.
+
+Why: ``make test`` starts the warmup in the background (``warmup --background``) and runs the
+suite at once, so the tests that need no kernel (the register map, the encoders, the links,
+the API's state) use the minutes the compile takes; a test that needs a kernel the warmup has
+not saved yet would otherwise compile it itself, the same work twice on the same cores. A
+user's script started while ``make demo``'s warmup runs gains the same way.
+
+How: a warmup holds a shared ``flock`` on ``<cache folder>/.warmup-running`` (``running``)
+from before its first child starts until its last one ends; the kernel ends the lock with
+the process, so a killed warmup leaves nothing stale. ``install(folder)`` wraps numba's
+``Cache.load_overload`` for the functions cached under ``folder``: on a miss while the lock
+is held, it reads the function's cache index again every ``POLL_S`` until the entry is there
+(the warmup saved it: this process loads it), the warmup has ended (this process compiles),
+or ``WAIT_S`` passed (it compiles: nothing hangs on a stuck warmup). numba writes a cache
+file under a temporary name and renames it, so a poll never reads half an entry. A kernel
+the warmup does not compile (another signature) waits for the warmup's end, then compiles,
+as it would have after a warmup run in the foreground.
+
+While it waits, one line on stderr says so, in the compile line's words (``rcsdk.jitnotice``):
+``waiting for the warmup in progress to compile the device kernels for f24 (cached in DIR) 12 s``.
+A warmup's own children do not wait (``disable``): they are the ones compiling.
+"""
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import os
+import pathlib
+import time
+from collections.abc import Callable, Iterator
+
+LOCK_NAME = ".warmup-running"
+POLL_S = 0.5
+"""How often a waiting process reads the function's cache index again."""
+WAIT_S = 1800.0
+"""The longest wait for one function (the warmup's own timeout per child)."""
+SHOW_AFTER_S = 1.0
+"""A wait shorter than this shows no line."""
+
+_state: dict[str, object] = {"folder": None, "enabled": True}
+
+
+def lock_path(folder: str | os.PathLike) -> pathlib.Path:
+    """The file a running warmup holds its lock on."""
+    return pathlib.Path(folder) / LOCK_NAME
+
+
+@contextlib.contextmanager
+def running(folder: str | os.PathLike) -> Iterator[int]:
+    """Hold the warmup's lock on ``folder`` for the block; yields the locked descriptor (a
+    background warmup passes it to its process, which then holds the lock)."""
+    path = lock_path(folder)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH)
+        yield fd
+    finally:
+        os.close(fd)
+
+
+def warmup_running(folder: str | os.PathLike) -> bool:
+    """Whether some process holds the warmup's lock on ``folder``."""
+    try:
+        fd = os.open(lock_path(folder), os.O_RDONLY)
+    except FileNotFoundError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)  # closing drops the probe's own lock
+    return False
+
+
+def disable() -> None:
+    """This process compiles whatever it misses, warmup or not (a warmup's child)."""
+    _state["enabled"] = False
+
+
+def wait_for_entry(load: Callable[[], object], folder: str | os.PathLike, name: str,
+                   show: Callable[[str, bool], None], wait_s: float = WAIT_S,
+                   poll_s: float = POLL_S) -> object:
+    """Call ``load()`` every ``poll_s`` while a warmup holds ``folder``'s lock, until it
+    returns an entry (returned), the warmup has ended or ``wait_s`` passed (one last
+    ``load()``'s result returned: None means compile). ``name`` is what the line says the
+    warmup is compiling."""
+    t0 = time.perf_counter()
+    shown = False
+    entry = None
+    while warmup_running(folder) and time.perf_counter() - t0 < wait_s:
+        time.sleep(poll_s)
+        entry = load()
+        if entry is not None:
+            break
+        waited = time.perf_counter() - t0
+        if waited >= SHOW_AFTER_S:
+            show(_line(name, folder, waited), False)
+            shown = True
+    else:
+        entry = load()
+    if shown:
+        show(_line(name, folder, time.perf_counter() - t0), True)
+    return entry
+
+
+def _line(name: str, folder: str | os.PathLike, waited: float) -> str:
+    return f"waiting for the warmup in progress to compile {name} (cached in {folder}) {waited:.0f} s"
+
+
+class _Named:
+    """What ``jitnotice.describe_compile`` reads of a dispatcher: its Python function."""
+
+    def __init__(self, py_func) -> None:
+        self.py_func = py_func
+
+
+def install(folder: str | os.PathLike) -> None:
+    """Make this process's cache misses under ``folder`` wait for a running warmup (once per
+    process; a later call with another folder moves the wait there)."""
+    from numba.core import caching
+
+    first = _state["folder"] is None
+    _state["folder"] = str(folder)
+    if not first:
+        return
+    load_overload = caching.Cache.load_overload
+
+    def waiting_load(self, sig, target_context):
+        entry = load_overload(self, sig, target_context)
+        where = _state["folder"]
+        if entry is not None or not _state["enabled"] or not isinstance(where, str) \
+                or not str(self.cache_path).startswith(where) or not warmup_running(where):
+            return entry
+        from .jitnotice import describe_compile, terminal_writer
+
+        py_func = self._py_func
+        name = describe_compile(_Named(py_func), tuple(getattr(sig, "args", sig))) or \
+            f"{py_func.__module__}.{py_func.__qualname__}"
+        return wait_for_entry(lambda: load_overload(self, sig, target_context), where, name,
+                              terminal_writer())
+
+    caching.Cache.load_overload = waiting_load
