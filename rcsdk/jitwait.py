@@ -18,8 +18,10 @@ file under a temporary name and renames it, so a poll never reads half an entry.
 the warmup does not compile (another signature) waits for the warmup's end, then compiles,
 as it would have after a warmup run in the foreground.
 
-While it waits, one line on stderr says so, in the compile line's words (``rcsdk.jitnotice``):
-``waiting for the warmup in progress to compile the device kernels for f24 (cached in DIR) 12 s``.
+The wait is an event of numba's event system, ``WAIT_EVENT``, with the data of a compile
+event (the dispatcher's function, the argument types), so the compile line
+(``rcsdk.jitnotice.CompileNotice``: the demo, ``RCFramework``) shows it in its own place:
+``waiting for the warmup in progress to compile the device kernels for f24 (...) 12 s``.
 A warmup's own children do not wait (``disable``): they are the ones compiling.
 """
 from __future__ import annotations
@@ -36,8 +38,8 @@ POLL_S = 0.5
 """How often a waiting process reads the function's cache index again."""
 WAIT_S = 1800.0
 """The longest wait for one function (the warmup's own timeout per child)."""
-SHOW_AFTER_S = 1.0
-"""A wait shorter than this shows no line."""
+WAIT_EVENT = "rcsdk:warmup-wait"
+"""The event kind of a wait (numba.core.event: a kind outside numba's own prefix)."""
 
 _state: dict[str, object] = {"folder": None, "enabled": True}
 
@@ -81,38 +83,22 @@ def disable() -> None:
     _state["enabled"] = False
 
 
-def wait_for_entry(load: Callable[[], object], folder: str | os.PathLike, name: str,
-                   show: Callable[[str, bool], None], wait_s: float = WAIT_S,
-                   poll_s: float = POLL_S) -> object:
+def wait_for_entry(load: Callable[[], object], folder: str | os.PathLike,
+                   wait_s: float = WAIT_S, poll_s: float = POLL_S) -> object:
     """Call ``load()`` every ``poll_s`` while a warmup holds ``folder``'s lock, until it
     returns an entry (returned), the warmup has ended or ``wait_s`` passed (one last
-    ``load()``'s result returned: None means compile). ``name`` is what the line says the
-    warmup is compiling."""
+    ``load()``'s result returned: None means compile)."""
     t0 = time.perf_counter()
-    shown = False
-    entry = None
     while warmup_running(folder) and time.perf_counter() - t0 < wait_s:
         time.sleep(poll_s)
         entry = load()
         if entry is not None:
-            break
-        waited = time.perf_counter() - t0
-        if waited >= SHOW_AFTER_S:
-            show(_line(name, folder, waited), False)
-            shown = True
-    else:
-        entry = load()
-    if shown:
-        show(_line(name, folder, time.perf_counter() - t0), True)
-    return entry
-
-
-def _line(name: str, folder: str | os.PathLike, waited: float) -> str:
-    return f"waiting for the warmup in progress to compile {name} (cached in {folder}) {waited:.0f} s"
+            return entry
+    return load()
 
 
 class _Named:
-    """What ``jitnotice.describe_compile`` reads of a dispatcher: its Python function."""
+    """What a compile event's listener reads of a dispatcher: its Python function."""
 
     def __init__(self, py_func) -> None:
         self.py_func = py_func
@@ -135,12 +121,10 @@ def install(folder: str | os.PathLike) -> None:
         if entry is not None or not _state["enabled"] or not isinstance(where, str) \
                 or not str(self.cache_path).startswith(where) or not warmup_running(where):
             return entry
-        from .jitnotice import describe_compile, terminal_writer
+        from numba.core import event
 
-        py_func = self._py_func
-        name = describe_compile(_Named(py_func), tuple(getattr(sig, "args", sig))) or \
-            f"{py_func.__module__}.{py_func.__qualname__}"
-        return wait_for_entry(lambda: load_overload(self, sig, target_context), where, name,
-                              terminal_writer())
+        data = {"dispatcher": _Named(self._py_func), "args": tuple(getattr(sig, "args", sig))}
+        with event.trigger_event(WAIT_EVENT, data=data):
+            return wait_for_entry(lambda: load_overload(self, sig, target_context), where)
 
     caching.Cache.load_overload = waiting_load

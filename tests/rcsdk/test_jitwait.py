@@ -3,6 +3,7 @@
 compile through numba's real cache."""
 import os
 import pathlib
+import selectors
 import subprocess
 import sys
 import textwrap
@@ -53,23 +54,19 @@ def test_the_wait_ends_with_the_entry(tmp_path):
     calls = []
 
     def load():
-        calls.append(time.perf_counter())
+        calls.append(1)
         return "entry" if len(calls) == 3 else None
 
-    lines = []
     try:
-        got = jitwait.wait_for_entry(load, tmp_path, "f", lambda t, f: lines.append((t, f)),
-                                     poll_s=0.01)
+        got = jitwait.wait_for_entry(load, tmp_path, poll_s=0.01)
     finally:
         _release(p)
     assert got == "entry" and len(calls) == 3
-    assert lines == []                                        # shorter than SHOW_AFTER_S
 
 
-def test_the_wait_ends_with_the_warmup_and_shows_its_line(tmp_path, monkeypatch):
-    monkeypatch.setattr(jitwait, "SHOW_AFTER_S", 0.0)
+def test_the_wait_ends_with_the_warmup(tmp_path):
     p = _holder(tmp_path)
-    lines, calls = [], []
+    calls = []
 
     def load():
         calls.append(1)
@@ -77,20 +74,21 @@ def test_the_wait_ends_with_the_warmup_and_shows_its_line(tmp_path, monkeypatch)
             _release(p)                                       # the warmup ends, no entry
         return None
 
-    got = jitwait.wait_for_entry(load, tmp_path, "the test's kernel", lambda t, f: lines.append((t, f)),
-                                 poll_s=0.01)
-    assert got is None and 5 <= len(calls) <= 6               # one last look after the end
-    assert lines[-1][1] and all(not f for _, f in lines[:-1])
-    assert lines[-1][0].startswith(
-        f"waiting for the warmup in progress to compile the test's kernel (cached in {tmp_path}) ")
+    assert jitwait.wait_for_entry(load, tmp_path, poll_s=0.01) is None
+    assert len(calls) == 6                                    # one last look after the end
+
+
+def test_no_warmup_no_wait(tmp_path):
+    calls = []
+    assert jitwait.wait_for_entry(lambda: calls.append(1), tmp_path, poll_s=10.0) is None
+    assert calls == [1]
 
 
 def test_the_wait_gives_up_after_its_bound(tmp_path):
     p = _holder(tmp_path)
     try:
         t0 = time.perf_counter()
-        got = jitwait.wait_for_entry(lambda: None, tmp_path, "f", lambda t, f: None,
-                                     wait_s=0.2, poll_s=0.02)
+        got = jitwait.wait_for_entry(lambda: None, tmp_path, wait_s=0.2, poll_s=0.02)
         took = time.perf_counter() - t0
     finally:
         _release(p)
@@ -113,7 +111,7 @@ with jitwait.running(os.environ["NUMBA_CACHE_DIR"]):
 WAITER = """
 import sys
 from numba.core import event
-from rcsdk import jitcache
+from rcsdk import jitcache, jitnotice
 jitcache.configure()
 sys.path.insert(0, sys.argv[1])
 import kern
@@ -124,7 +122,9 @@ class Count(event.Listener):
     def on_end(self, ev): pass
 
 event.register("numba:compile", Count())
-print(kern.f(3), Count.n, sum(kern.f.stats.cache_hits.values()), flush=True)
+jitnotice.describe("kern", lambda d, a: "the test's " + d.py_func.__name__)
+with jitnotice.CompileNotice(lambda text, final: print(text, final, file=sys.stderr), merge_s=0.5):
+    print(kern.f(3), Count.n, sum(kern.f.stats.cache_hits.values()), flush=True)
 """
 
 
@@ -145,8 +145,9 @@ def test_a_miss_loads_the_warmups_entry_instead_of_compiling(tmp_path):
         assert compiler.stdout.readline().strip() == "locked"
         waiter = subprocess.Popen([sys.executable, "-c", WAITER, str(tmp_path)], cwd=ROOT,
                                   env=env, text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        time.sleep(jitwait.SHOW_AFTER_S + 2.0)                 # the waiter starts and misses
-        assert waiter.poll() is None, waiter.communicate()     # ... and waits
+        first = _line_within(waiter.stderr, 60.0)              # the waiter misses and waits
+        assert first.startswith("waiting for the warmup in progress to compile the test's f "), first
+        assert waiter.poll() is None
         compiler.stdin.write("go\n")
         compiler.stdin.flush()
         assert compiler.stdout.readline().strip() == "saved"
@@ -155,7 +156,17 @@ def test_a_miss_loads_the_warmups_entry_instead_of_compiling(tmp_path):
         compiler.kill()
         compiler.wait(30)
     assert out.split() == ["6", "0", "1"], err               # f(3), no compile, one cache hit
-    assert "waiting for the warmup in progress to compile kern.f (cached in " in err
+    last = err.strip().splitlines()[-1]                      # the compile line's final text
+    assert last.startswith("waiting for the warmup in progress to compile the test's f (first run only") \
+        and last.endswith(" True"), err
+
+
+def _line_within(stream, timeout: float) -> str:
+    """The next line of a subprocess's pipe, or a failure after ``timeout`` seconds."""
+    with selectors.DefaultSelector() as sel:
+        sel.register(stream, selectors.EVENT_READ)
+        assert sel.select(timeout), f"no line within {timeout} s"
+    return stream.readline()
 
 
 def test_background_takes_the_lock_before_it_returns(tmp_path, monkeypatch):
