@@ -22,6 +22,13 @@ stream start once), the files with a test that ``make check`` leaves out (``slow
 ``oracle``: the cold compile of tests/test_startup.py, the server processes) are handed out
 first, in collection order, so that the workers finish together instead of one running a
 40-second test at the end while the other waits. A run without workers keeps pytest's order.
+
+While a warmup compiles into the SDK's cache folder (``make test`` starts it in the
+background beside the suite, rcsdk/jitwait.py), those files go last instead: the others,
+most of which need no kernel or the first kernels the warmup saves, use the compile's time;
+and a test marked ``e2e`` (servers, links, the Dask pool: their timeouts must not count a
+compile in another process) first waits for the warmup to end. The controller looks once
+and tells every worker (``workerinput``), so that all sort alike.
 """
 from __future__ import annotations
 
@@ -36,6 +43,21 @@ SOAK_ENV = "RCSDK_SOAK"
 SDK_ENV = ("RC_DEVICE", "RC_PRECISION", "RC_COMPAT", "RC_CAPTURE", "RC_ERROR_CHECKING")
 LONG_MARKERS = ("slow", "e2e", "oracle")
 """The markers of the tests ``make check`` leaves out: their files go first to the workers."""
+WARMUP_KEY = "rcsdk_warmup_running"
+
+
+def _cache_folder() -> pathlib.Path:
+    from rcsdk import jitcache
+
+    return jitcache.configure()
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_configure_node(node) -> None:
+    """xdist's controller, per worker: whether a warmup is compiling as the session starts."""
+    from rcsdk import jitwait
+
+    node.workerinput[WARMUP_KEY] = jitwait.warmup_running(_cache_folder())
 
 
 def pytest_configure(config) -> None:
@@ -51,7 +73,15 @@ def pytest_collection_modifyitems(config, items) -> None:
                 item.add_marker(marker)
     if hasattr(config, "workerinput"):  # an xdist worker: every worker sorts alike
         long_files = {item.path for item in items if any(item.get_closest_marker(m) for m in LONG_MARKERS)}
-        items.sort(key=lambda item: item.path not in long_files)  # stable: a file's order kept
+        last = bool(config.workerinput.get(WARMUP_KEY))
+        items.sort(key=lambda item: (item.path in long_files) == last)  # stable: a file's order kept
+
+
+def pytest_runtest_setup(item) -> None:
+    if item.get_closest_marker("e2e"):
+        from rcsdk import jitwait
+
+        jitwait.wait_for_warmup(_cache_folder())
 
 
 @pytest.fixture(scope="session")

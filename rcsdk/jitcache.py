@@ -44,6 +44,9 @@ register and record constants they compile in come from ``rchal.spec``."""
 NOT_COMPILED = ("rcdevice_sim/serve", "rcdevice_sim/warmup.py")
 """Folders and files inside JIT_SOURCES that no kernel imports (the device server, the
 warmup command): a change there compiles nothing again."""
+WARMED = ("rcdevice_sim", "rcddk.kdtree")
+"""The packages whose kernels ``python -m rcdevice_sim warmup`` compiles: a miss of theirs
+waits for a running warmup (``rcsdk.jitwait``)."""
 ENV_OVERRIDE = "NUMBA_CACHE_DIR"
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 """The folder that holds the SDK's packages (installed side by side)."""
@@ -126,6 +129,6 @@ def configure() -> pathlib.Path:
             path.mkdir(parents=True, exist_ok=True)
         prune(path)
     config.CACHE_DIR = str(path)
-    jitwait.install(path)
+    jitwait.install(path, WARMED)
     _configured = path
     return path

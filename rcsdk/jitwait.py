@@ -9,9 +9,11 @@ user's script started while ``make demo``'s warmup runs gains the same way.
 
 How: a warmup holds a shared ``flock`` on ``<cache folder>/.warmup-running`` (``running``)
 from before its first child starts until its last one ends; the kernel ends the lock with
-the process, so a killed warmup leaves nothing stale. ``install(folder)`` wraps numba's
-``Cache.load_overload`` for the functions cached under ``folder``: on a miss while the lock
-is held, it reads the function's cache index again every ``POLL_S`` until the entry is there
+the process, so a killed warmup leaves nothing stale. ``install(folder, modules)`` wraps
+numba's ``Cache.load_overload`` for the functions of ``modules`` (the packages whose kernels
+a warmup compiles: the device model, the kd-tree builder) cached under ``folder``; other
+jitted code (the link codec, a user's own) compiles at once, as no warmup will save it. On a
+miss while the lock is held, it reads the function's cache index again every ``POLL_S`` until the entry is there
 (the warmup saved it: this process loads it), the warmup has ended (this process compiles),
 or ``WAIT_S`` passed (it compiles: nothing hangs on a stuck warmup). numba writes a cache
 file under a temporary name and renames it, so a poll never reads half an entry. A kernel
@@ -41,7 +43,7 @@ WAIT_S = 1800.0
 WAIT_EVENT = "rcsdk:warmup-wait"
 """The event kind of a wait (numba.core.event: a kind outside numba's own prefix)."""
 
-_state: dict[str, object] = {"folder": None, "enabled": True}
+_state: dict[str, object] = {"folder": None, "modules": (), "enabled": True}
 
 
 def lock_path(folder: str | os.PathLike) -> pathlib.Path:
@@ -104,21 +106,38 @@ class _Named:
         self.py_func = py_func
 
 
-def install(folder: str | os.PathLike) -> None:
-    """Make this process's cache misses under ``folder`` wait for a running warmup (once per
-    process; a later call with another folder moves the wait there)."""
+def wait_for_warmup(folder: str | os.PathLike, wait_s: float = WAIT_S,
+                    poll_s: float = POLL_S) -> float:
+    """Wait until no warmup holds ``folder``'s lock (at most ``wait_s``); the seconds waited.
+    For work whose own timeouts must not count a compile (the tests of servers and links)."""
+    t0 = time.perf_counter()
+    while warmup_running(folder) and time.perf_counter() - t0 < wait_s:
+        time.sleep(poll_s)
+    return time.perf_counter() - t0
+
+
+def _covers(module: str, modules: tuple[str, ...]) -> bool:
+    return any(module == m or module.startswith(m + ".") for m in modules)
+
+
+def install(folder: str | os.PathLike, modules: tuple[str, ...]) -> None:
+    """Make this process's cache misses of the functions of ``modules`` (packages, by name)
+    under ``folder`` wait for a running warmup (once per process; a later call moves the
+    wait to its folder)."""
     from numba.core import caching
 
     first = _state["folder"] is None
-    _state["folder"] = str(folder)
+    _state["folder"], _state["modules"] = str(folder), tuple(modules)
     if not first:
         return
     load_overload = caching.Cache.load_overload
 
     def waiting_load(self, sig, target_context):
         entry = load_overload(self, sig, target_context)
-        where = _state["folder"]
+        where, covered = _state["folder"], _state["modules"]
         if entry is not None or not _state["enabled"] or not isinstance(where, str) \
+                or not isinstance(covered, tuple) \
+                or not _covers(getattr(self._py_func, "__module__", "") or "", covered) \
                 or not str(self.cache_path).startswith(where) or not warmup_running(where):
             return entry
         from numba.core import event

@@ -7,6 +7,7 @@ import selectors
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 
 from rcsdk import jitwait
@@ -111,8 +112,8 @@ with jitwait.running(os.environ["NUMBA_CACHE_DIR"]):
 WAITER = """
 import sys
 from numba.core import event
-from rcsdk import jitcache, jitnotice
-jitcache.configure()
+from rcsdk import jitcache, jitnotice, jitwait
+jitwait.install(jitcache.configure(), tuple(sys.argv[2:]))   # the packages a warmup compiles
 sys.path.insert(0, sys.argv[1])
 import kern
 
@@ -128,22 +129,26 @@ with jitnotice.CompileNotice(lambda text, final: print(text, final, file=sys.std
 """
 
 
-def test_a_miss_loads_the_warmups_entry_instead_of_compiling(tmp_path):
-    """Two processes through numba's own cache: the waiter misses while the 'warmup' holds the
-    lock, the warmup compiles and saves, the waiter loads that entry and compiles nothing."""
-    (tmp_path / "kern.py").write_text(textwrap.dedent("""
+def _kernel_module(folder):
+    (folder / "kern.py").write_text(textwrap.dedent("""
         from numba import njit
 
         @njit(cache=True)
         def f(n):
             return n * (n + 1) // 2
         """))
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    return {**os.environ, "NUMBA_CACHE_DIR": str(folder / "cache")}
+
+
+def test_a_miss_loads_the_warmups_entry_instead_of_compiling(tmp_path):
+    """Two processes through numba's own cache: the waiter misses while the 'warmup' holds the
+    lock, the warmup compiles and saves, the waiter loads that entry and compiles nothing."""
+    env = _kernel_module(tmp_path)
     compiler = subprocess.Popen([sys.executable, "-c", COMPILER, str(tmp_path)], cwd=ROOT,
                                 env=env, text=True, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
     try:
         assert compiler.stdout.readline().strip() == "locked"
-        waiter = subprocess.Popen([sys.executable, "-c", WAITER, str(tmp_path)], cwd=ROOT,
+        waiter = subprocess.Popen([sys.executable, "-c", WAITER, str(tmp_path), "kern"], cwd=ROOT,
                                   env=env, text=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         first = _line_within(waiter.stderr, 60.0)              # the waiter misses and waits
         assert first.startswith("waiting for the warmup in progress to compile the test's f "), first
@@ -159,6 +164,21 @@ def test_a_miss_loads_the_warmups_entry_instead_of_compiling(tmp_path):
     last = err.strip().splitlines()[-1]                      # the compile line's final text
     assert last.startswith("waiting for the warmup in progress to compile the test's f (first run only") \
         and last.endswith(" True"), err
+
+
+def test_a_function_no_warmup_compiles_does_not_wait(tmp_path):
+    """Outside the packages a warmup compiles (the link codec, a user's code) a miss compiles
+    at once, warmup or not."""
+    env = _kernel_module(tmp_path)
+    p = _holder(tmp_path / "cache")
+    try:
+        out = subprocess.run([sys.executable, "-c", WAITER, str(tmp_path), "rcdevice_sim"], cwd=ROOT,
+                             env=env, text=True, capture_output=True, timeout=120)
+        assert jitwait.warmup_running(tmp_path / "cache")    # it ended with the lock still held
+    finally:
+        _release(p)
+    assert out.stdout.split() == ["6", "1", "0"], out.stderr  # f(3), compiled, no cache hit
+    assert "waiting" not in out.stderr
 
 
 def _line_within(stream, timeout: float) -> str:
@@ -187,3 +207,17 @@ def test_background_takes_the_lock_before_it_returns(tmp_path, monkeypatch):
     assert seen["args"][1:] == ["-m", "rcdevice_sim", "warmup", "--precision", "f64"]
     assert not jitwait.warmup_running(tmp_path)      # this process's copy closed on return
     assert (tmp_path / warmup.LOG_NAME).exists()
+
+
+def test_wait_for_warmup_returns_when_the_lock_goes(tmp_path):
+    assert jitwait.wait_for_warmup(tmp_path) < 1.0                # none running
+    p = _holder(tmp_path)
+    threading.Timer(0.5, _release, (p,)).start()
+    waited = jitwait.wait_for_warmup(tmp_path, poll_s=0.02)
+    assert waited >= 0.4 and not jitwait.warmup_running(tmp_path)
+    p = _holder(tmp_path)
+    try:
+        assert 0.2 <= jitwait.wait_for_warmup(tmp_path, wait_s=0.2, poll_s=0.02) < 5.0  # its bound
+        assert jitwait.warmup_running(tmp_path)
+    finally:
+        _release(p)
