@@ -24,11 +24,15 @@ first, in collection order, so that the workers finish together instead of one r
 40-second test at the end while the other waits. A run without workers keeps pytest's order.
 
 While a warmup compiles into the SDK's cache folder (``make test`` starts it in the
-background beside the suite, rcsdk/jitwait.py), those files go last instead: the others,
-most of which need no kernel or the first kernels the warmup saves, use the compile's time;
-and a test marked ``e2e`` (servers, links, the Dask pool: their timeouts must not count a
-compile in another process) first waits for the warmup to end. The controller looks once
-and tells every worker (``workerinput``), so that all sort alike.
+background beside the suite, rcsdk/jitwait.py), a test that needs a kernel waits for the
+warmup's entry, so the order follows what the files need (``WHILE_WARMING``): first the
+folders whose tests need no device kernel (the register map and links, the cache), then
+those that need the first kernels the warmup saves (f24 and the kd-tree builder: the
+driver, the API), then those of every variant (the device units, the extremes, the
+oracle), and the slow, e2e and oracle files last; a test marked ``e2e`` (servers, links, the
+Dask pool: their timeouts must not count a compile in another process) first waits for the
+warmup to end. A wrong guess costs time only: a test waits for what it needs. The
+controller looks once and tells every worker (``workerinput``), so that all sort alike.
 """
 from __future__ import annotations
 
@@ -44,6 +48,17 @@ SDK_ENV = ("RC_DEVICE", "RC_PRECISION", "RC_COMPAT", "RC_CAPTURE", "RC_ERROR_CHE
 LONG_MARKERS = ("slow", "e2e", "oracle")
 """The markers of the tests ``make check`` leaves out: their files go first to the workers."""
 WARMUP_KEY = "rcsdk_warmup_running"
+WHILE_WARMING = (("tests/rchal", "tests/rcsdk", "tests/streams"), ("tests/rcddk", "tests/rcapi"))
+"""The order of the folders while a warmup runs: these groups first, then every other file
+(tests/ itself, the device units, the extremes), each group in collection order."""
+
+
+def _warming_rank(path: pathlib.Path) -> int:
+    rel = path.relative_to(ROOT).as_posix()
+    for rank, folders in enumerate(WHILE_WARMING):
+        if any(rel.startswith(f + "/") for f in folders):
+            return rank
+    return len(WHILE_WARMING)
 
 
 def _cache_folder() -> pathlib.Path:
@@ -73,8 +88,10 @@ def pytest_collection_modifyitems(config, items) -> None:
                 item.add_marker(marker)
     if hasattr(config, "workerinput"):  # an xdist worker: every worker sorts alike
         long_files = {item.path for item in items if any(item.get_closest_marker(m) for m in LONG_MARKERS)}
-        last = bool(config.workerinput.get(WARMUP_KEY))
-        items.sort(key=lambda item: (item.path in long_files) == last)  # stable: a file's order kept
+        if config.workerinput.get(WARMUP_KEY):
+            items.sort(key=lambda item: (item.path in long_files, _warming_rank(item.path)))
+        else:
+            items.sort(key=lambda item: item.path not in long_files)  # stable: a file's order kept
 
 
 def pytest_runtest_setup(item) -> None:
