@@ -43,10 +43,12 @@ $(ORACLE_STAMP): scripts/install_oracle_deps.sh | $(STAMP)
 
 oracle-deps: $(ORACLE_STAMP)
 
-# The demo's kernels (f24 with and without the texture unit, the kd-tree builder) compile
-# in parallel processes first; a warm cache skips that in about a second.
+# The demo's kernels (f24 without the texture unit and the kd-tree builder side by side, then
+# f24 with it) compile in a background warmup while the demo starts: its first example waits
+# for the first two only, and the texture set compiles while the first examples render (the
+# table marks the examples that shared the cores with it). A warm cache skips all that.
 demo: $(STAMP)
-	$(PY) -m rcdevice_sim warmup
+	$(PY) -m rcdevice_sim warmup --background
 	$(PY) -m examples.demo
 
 test: $(STAMP) $(ORACLE_STAMP)
