@@ -43,7 +43,13 @@ WAIT_S = 1800.0
 WAIT_EVENT = "rcsdk:warmup-wait"
 """The event kind of a wait (numba.core.event: a kind outside numba's own prefix)."""
 
-_state: dict[str, object] = {"folder": None, "modules": (), "enabled": True}
+
+class _Settings:
+    """This process's wait: the folder and packages ``install`` gave, and whether it waits."""
+
+    folder: str | None = None
+    modules: tuple[str, ...] = ()
+    enabled = True
 
 
 def lock_path(folder: str | os.PathLike) -> pathlib.Path:
@@ -82,7 +88,7 @@ def warmup_running(folder: str | os.PathLike) -> bool:
 
 def disable() -> None:
     """This process compiles whatever it misses, warmup or not (a warmup's child)."""
-    _state["enabled"] = False
+    _Settings.enabled = False
 
 
 def wait_for_entry(load: Callable[[], object], folder: str | os.PathLike,
@@ -99,13 +105,6 @@ def wait_for_entry(load: Callable[[], object], folder: str | os.PathLike,
     return load()
 
 
-class _Named:
-    """What a compile event's listener reads of a dispatcher: its Python function."""
-
-    def __init__(self, py_func) -> None:
-        self.py_func = py_func
-
-
 def wait_for_warmup(folder: str | os.PathLike, wait_s: float = WAIT_S,
                     poll_s: float = POLL_S) -> float:
     """Wait until no warmup holds ``folder``'s lock (at most ``wait_s``); the seconds waited.
@@ -120,24 +119,30 @@ def _covers(module: str, modules: tuple[str, ...]) -> bool:
     return any(module == m or module.startswith(m + ".") for m in modules)
 
 
+class _Named:
+    """What a compile event's listener reads of a dispatcher: its Python function."""
+
+    def __init__(self, py_func) -> None:
+        self.py_func = py_func
+
+
 def install(folder: str | os.PathLike, modules: tuple[str, ...]) -> None:
     """Make this process's cache misses of the functions of ``modules`` (packages, by name)
     under ``folder`` wait for a running warmup (once per process; a later call moves the
     wait to its folder)."""
     from numba.core import caching
 
-    first = _state["folder"] is None
-    _state["folder"], _state["modules"] = str(folder), tuple(modules)
+    first = _Settings.folder is None
+    _Settings.folder, _Settings.modules = str(folder), tuple(modules)
     if not first:
         return
     load_overload = caching.Cache.load_overload
 
     def waiting_load(self, sig, target_context):
         entry = load_overload(self, sig, target_context)
-        where, covered = _state["folder"], _state["modules"]
-        if entry is not None or not _state["enabled"] or not isinstance(where, str) \
-                or not isinstance(covered, tuple) \
-                or not _covers(getattr(self._py_func, "__module__", "") or "", covered) \
+        where = _Settings.folder
+        if entry is not None or not _Settings.enabled or where is None \
+                or not _covers(getattr(self._py_func, "__module__", "") or "", _Settings.modules) \
                 or not str(self.cache_path).startswith(where) or not warmup_running(where):
             return entry
         from numba.core import event
