@@ -1,8 +1,8 @@
 """Per-triangle bounds and their quantisation (docs/kdtree.md, steps 2.1 and 2.2).
 
 The builder never looks at a triangle's shape, only at its bounds truncated to f24 values:
-this module turns vertices into those bounds, with the per-bound data both split methods
-read (event flags, f24-exactness, float-order sort keys), and pads the scene box into the
+this module turns vertices into those bounds, derives the per-bound data the exact sweep
+reads (event flags, f24-exactness, float-order sort keys), and pads the scene box into the
 root box.
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ def triangle_bounds(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     f24 value); -0.0 is normalised to +0.0 so that equal positions compare and sort equal.
     For N = 0 the scene box is the origin.
     """
-    lo, hi, *_, smin, smax = bounds_kernel(check_vertices(vertices))
+    lo, hi, smin, smax = bounds_kernel(check_vertices(vertices))
     return lo.T, hi.T, smin, smax
 
 
@@ -72,7 +72,7 @@ def _f24_exact(x: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Prepared:
-    """The per-bound arrays of bounds_kernel, computed in numpy from given quantised bounds."""
+    """The per-bound arrays of an exact subtree (bound_data), in numpy from given quantised bounds."""
 
     lo: np.ndarray      # (3, N) float32 quantised
     hi: np.ndarray
@@ -116,23 +116,40 @@ def f24q_array(x):
     return out
 
 
+@njit(cache=True, inline="always")
+def _order_key(b):
+    """uint32 key of a float32 bit pattern b (not -0.0 or NaN) whose integer order is the float order."""
+    return ~b if (b & np.uint32(0x80000000)) else (b | np.uint32(0x80000000))
+
+
+@njit(cache=True, inline="always")
+def _is_f24(b):
+    """True if the quantised float32 bit pattern b is exactly an f24 value (not flushed or saturated)."""
+    e = (b >> np.uint32(23)) & np.uint32(0xFF)
+    return b == 0 or (e >= 65 and e <= 191)
+
+
+@njit(cache=True, inline="always")
+def bound_data(bl, bh):
+    """The per-bound data of 2.1 for one axis of a triangle, from the bit patterns bl, bh of
+    its quantised lo and hi: event flags (planar 1 / start 2 / end 0), f24-exactness and
+    float-order keys, as (flo, fhi, okl, okh, klo, khi); prepare() is the numpy twin."""
+    planar = bl == bh
+    return (np.uint8(1 if planar else 2), np.uint8(1 if planar else 0), _is_f24(bl), _is_f24(bh),
+            _order_key(bl), _order_key(bh))
+
+
 @njit(cache=True)
 def bounds_kernel(v):
     """2.1 for all triangles in one pass, in the (3, N) layout of the builder.
 
-    Returns quantised lo, hi (float32), event flags flo, fhi (planar 1 / start 2 / end 0),
-    f24-exactness okl, okh, float-order keys klo, khi, and the unquantised scene box smin,
-    smax (the origin for N = 0).
+    Returns quantised lo, hi (float32) and the unquantised scene box smin, smax (the origin
+    for N = 0). The per-bound data the exact sweep reads (bound_data) is derived per
+    subtree, from the bounds of its own triangles.
     """
     n = v.shape[0]
     lo = np.empty((3, n), np.float32)
     hi = np.empty((3, n), np.float32)
-    flo = np.empty((3, n), np.uint8)
-    fhi = np.empty((3, n), np.uint8)
-    okl = np.empty((3, n), np.bool_)
-    okh = np.empty((3, n), np.bool_)
-    klo = np.empty((3, n), np.uint32)
-    khi = np.empty((3, n), np.uint32)
     smin = np.full(3, np.inf, np.float32)
     smax = np.full(3, -np.inf, np.float32)
     lob = lo.view(np.uint32)
@@ -166,19 +183,7 @@ def bounds_kernel(v):
                 bh = np.uint32(0)
             lob[a, i] = bl
             hib[a, i] = bh
-            if bl == bh:
-                flo[a, i] = 1
-                fhi[a, i] = 1
-            else:
-                flo[a, i] = 2
-                fhi[a, i] = 0
-            el = (bl >> np.uint32(23)) & np.uint32(0xFF)
-            eh = (bh >> np.uint32(23)) & np.uint32(0xFF)
-            okl[a, i] = bl == 0 or (el >= 65 and el <= 191)
-            okh[a, i] = bh == 0 or (eh >= 65 and eh <= 191)
-            klo[a, i] = ~bl if (bl & np.uint32(0x80000000)) else (bl | np.uint32(0x80000000))
-            khi[a, i] = ~bh if (bh & np.uint32(0x80000000)) else (bh | np.uint32(0x80000000))
     if n == 0:
         smin[:] = 0
         smax[:] = 0
-    return lo, hi, flo, fhi, okl, okh, klo, khi, smin, smax
+    return lo, hi, smin, smax

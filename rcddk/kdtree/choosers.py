@@ -87,9 +87,8 @@ def choose_split_exact(lo_q: np.ndarray, hi_q: np.ndarray, box_min: np.ndarray,
     Triangle indices (local index = input order) are 0..n-1.
     """
     prep, box, n = _node_inputs(lo_q, hi_q, box_min, box_max)
-    ids = np.arange(n, dtype=np.int32)
     lists = np.empty(6 * max(n, 1), np.int32)
-    sort_events(prep.klo, prep.khi, prep.flo, prep.fhi, ids, n, lists, 0)
+    sort_events(prep.klo, prep.khi, prep.flo, prep.fhi, n, lists, 0)
     ac = np.empty(3, np.float32)
     ap = np.empty(3, np.float32)
     a, p, f, t, is_end, snl, snr, c = choose_exact(prep.lo, prep.hi, prep.flo, prep.fhi, prep.okl,

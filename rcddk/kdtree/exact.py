@@ -4,12 +4,19 @@ A node's events are kept as three lists (one per axis) of 2n event ids, 2 * tria
 (1 for an end event), in the vendor's merge order. That order is total, so the lists are
 sorted once at the root of an exact subtree and a child's lists are its parent's filtered
 in order; the sweep is a single pass over them.
+
+The triangles are numbered 0..n-1 within an exact subtree, in the ascending order of their
+scene ids, so every index comparison of the rules is unchanged: gather_bounds copies their
+bounds into small arrays at the subtree root, which the sweeps and classifications of all
+its nodes then read from the first-level cache instead of the scene-wide arrays, and
+leaf_triangles maps the local numbers back to scene ids.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
+from .bounds import bound_data
 from .cost import BOTH, LEFT, RIGHT, split_cost, start_choice, surface_terms
 
 
@@ -138,9 +145,9 @@ def classify_exact(lo_a, hi_a, flo_a, fhi_a, EV, n, p, f, ts, is_end, nl, nr, si
 
 
 @njit(cache=True)
-def _radix_events(kpos_s, flag_s, kpos_e, flag_e, ids, n, out, base, a, b, hist):
-    """out[base:base+2n] = the 2n events of one axis in the vendor's merge order, as
-    2 * triangle + (1 for an end event).
+def _radix_events(kpos_s, flag_s, kpos_e, flag_e, n, out, base, a, b, hist):
+    """out[base:base+2n] = the 2n events of one axis of triangles 0..n-1 in the vendor's
+    merge order, as 2 * triangle + (1 for an end event).
 
     The vendor merges the (lo, flag_lo) list of start events with the (hi, flag_hi) list of
     end events: smaller position first; at equal positions the end event first if
@@ -151,14 +158,13 @@ def _radix_events(kpos_s, flag_s, kpos_e, flag_e, ids, n, out, base, a, b, hist)
     triangles' start/end pairs by index, then non-planar starts. A total order, so a child's
     event list is its parent's filtered in order (no re-sort) and the sweep is one pass.
     Stable LSD radix over the 34-bit (position key << 2 | group), the events laid out by
-    (triangle, start/end) beforehand (ids ascending); constant digits are skipped.
+    (triangle, start/end) beforehand; constant digits are skipped.
     """
-    for k in range(n):
-        t = ids[k]
+    for t in range(n):
         tt = np.uint64(2 * t)
-        a[2 * k] = (((np.uint64(kpos_s[t]) << np.uint64(2)) | np.uint64(flag_s[t])) << np.uint64(30)) | tt
+        a[2 * t] = (((np.uint64(kpos_s[t]) << np.uint64(2)) | np.uint64(flag_s[t])) << np.uint64(30)) | tt
         end_key = ((np.uint64(kpos_e[t]) << np.uint64(2)) | np.uint64(flag_e[t])) << np.uint64(30)
-        a[2 * k + 1] = end_key | (tt + np.uint64(1))
+        a[2 * t + 1] = end_key | (tt + np.uint64(1))
     m = 2 * n
     hist[:, :] = 0
     for k in range(m):
@@ -188,13 +194,34 @@ def _radix_events(kpos_s, flag_s, kpos_e, flag_e, ids, n, out, base, a, b, hist)
 
 
 @njit(cache=True)
-def sort_events(klo, khi, flo, fhi, ids, n, out, off):
-    """The three event lists of an exact subtree root (sorted once), at out[off:off+6n]."""
+def sort_events(klo, khi, flo, fhi, n, out, off):
+    """The three event lists of an exact subtree root of triangles 0..n-1 (sorted once), at
+    out[off:off+6n]."""
     a = np.empty(max(2 * n, 1), np.uint64)
     b = np.empty(max(2 * n, 1), np.uint64)
     hist = np.zeros((5, 256), np.int64)
     for ax in range(3):
-        _radix_events(klo[ax], flo[ax], khi[ax], fhi[ax], ids, n, out, off + 2 * ax * n, a, b, hist)
+        _radix_events(klo[ax], flo[ax], khi[ax], fhi[ax], n, out, off + 2 * ax * n, a, b, hist)
+
+
+@njit(cache=True)
+def gather_bounds(lo, hi, ids, n, l_lo, l_hi, l_flo, l_fhi, l_okl, l_okh, l_klo, l_khi):
+    """Columns 0..n-1 of the l_ arrays (3, >= n): the quantised bounds lo, hi (3, N) of the
+    triangles ids[0:n] (ascending) and their per-bound data (bounds.bound_data)."""
+    lob = lo.view(np.uint32)
+    hib = hi.view(np.uint32)
+    for ax in range(3):
+        for k in range(n):
+            t = ids[k]
+            l_lo[ax, k] = lo[ax, t]
+            l_hi[ax, k] = hi[ax, t]
+            fl, fh, okl, okh, kl, kh = bound_data(lob[ax, t], hib[ax, t])
+            l_flo[ax, k] = fl
+            l_fhi[ax, k] = fh
+            l_okl[ax, k] = okl
+            l_okh[ax, k] = okh
+            l_klo[ax, k] = kl
+            l_khi[ax, k] = kh
 
 
 @njit(cache=True)
@@ -230,10 +257,11 @@ def split_events(ev, off, n, top, nl, nr, side):
 
 
 @njit(cache=True)
-def leaf_triangles(ev, off, n, out, w):
-    """The n triangles of an exact leaf into out[w:w+n], in the lo-sorted order of axis x."""
+def leaf_triangles(ev, off, n, ids, out, w):
+    """The n triangles of an exact leaf into out[w:w+n] as scene ids (ids[local number]),
+    in the lo-sorted order of axis x."""
     for k in range(off, off + 2 * n):
         e = ev[k]
         if not e & 1:
-            out[w] = e >> 1
+            out[w] = ids[e >> 1]
             w += 1

@@ -16,7 +16,7 @@ from numba import njit
 from rchal.spec.records import AXIS_LEAF
 
 from .cost import MAX_LEAF, MAX_TDN
-from .exact import choose_exact, classify_exact, leaf_triangles, sort_events, split_events
+from .exact import choose_exact, classify_exact, gather_bounds, leaf_triangles, sort_events, split_events
 from .stack import INDEX, grow, new_nodes, new_stack, no_progress, open_node, push_children, trim_nodes
 
 THREADS = max(1, min(4, os.cpu_count() or 1))
@@ -24,16 +24,16 @@ THREADS = max(1, min(4, os.cpu_count() or 1))
 
 
 @njit(cache=True, nogil=True)
-def exact_jobs(lo, hi, flo, fhi, okl, okh, klo, khi, job_ids, job_off, job_n, job_box, j0, j1):
+def exact_jobs(lo, hi, job_ids, job_off, job_n, job_box, j0, j1):
     """Exact-sweep subtrees of jobs j0..j1-1, each in pre-order from local index 0.
 
-    Per job: events sorted once; each node's three event lists are a block of 6n event ids
-    on a LIFO buffer, children written above the parent (right block, then left block),
+    Per job: its triangles' bounds gathered into job-local arrays (local triangle numbers,
+    see exact) and the events sorted once; each node's three event lists are a block of 6n
+    event ids on a LIFO buffer, children written above the parent (right block, then left block),
     filtered in order from the parent's lists. Index fields are job-local (right child =
     local node index, leaf = local list index). Returns the nodes of all jobs concatenated,
     the lists, per-job node and list counts, and the number of guard leaves.
     """
-    n_tri = lo.shape[1]
     nodes = new_nodes()
     lists = np.empty(64, np.int32)
     jn_nodes = np.zeros(j1 - j0, np.int64)
@@ -43,7 +43,15 @@ def exact_jobs(lo, hi, flo, fhi, okl, okh, klo, khi, job_ids, job_off, job_n, jo
     guard = 0
 
     eseg = np.empty(6 * MAX_TDN * 16, np.int32)
-    side = np.zeros(max(1, n_tri), np.uint8)
+    side = np.zeros(MAX_TDN, np.uint8)
+    l_lo = np.empty((3, MAX_TDN), np.float32)
+    l_hi = np.empty((3, MAX_TDN), np.float32)
+    l_flo = np.empty((3, MAX_TDN), np.uint8)
+    l_fhi = np.empty((3, MAX_TDN), np.uint8)
+    l_okl = np.empty((3, MAX_TDN), np.bool_)
+    l_okh = np.empty((3, MAX_TDN), np.bool_)
+    l_klo = np.empty((3, MAX_TDN), np.uint32)
+    l_khi = np.empty((3, MAX_TDN), np.uint32)
     axis_cost = np.empty(3, np.float32)
     axis_pos = np.empty(3, np.float32)
 
@@ -53,7 +61,8 @@ def exact_jobs(lo, hi, flo, fhi, okl, okh, klo, khi, job_ids, job_off, job_n, jo
         n0 = job_n[j]
         ids0 = job_ids[job_off[j]:job_off[j] + n0]
         eseg = grow(eseg, 6 * n0)
-        sort_events(klo, khi, flo, fhi, ids0, n0, eseg, 0)
+        gather_bounds(lo, hi, ids0, n0, l_lo, l_hi, l_flo, l_fhi, l_okl, l_okh, l_klo, l_khi)
+        sort_events(l_klo, l_khi, l_flo, l_fhi, n0, eseg, 0)
         stack = new_stack(n0, job_box[j])
         sp = 1
         while sp > 0:
@@ -64,18 +73,18 @@ def exact_jobs(lo, hi, flo, fhi, okl, okh, klo, khi, job_ids, job_off, job_n, jo
             n_nodes += 1
             a = -1
             if n > MAX_LEAF:
-                a, p, f, ts, is_end, snl, snr, c = choose_exact(lo, hi, flo, fhi, okl, okh, eseg,
-                                                                off, n, box, axis_cost, axis_pos)
+                a, p, f, ts, is_end, snl, snr, c = choose_exact(l_lo, l_hi, l_flo, l_fhi, l_okl, l_okh,
+                                                                eseg, off, n, box, axis_cost, axis_pos)
             if a >= 0:
                 EVa = eseg[off + 2 * a * n: off + 2 * (a + 1) * n]
-                nl, nr = classify_exact(lo[a], hi[a], flo[a], fhi[a], EVa, n, p, f, ts,
+                nl, nr = classify_exact(l_lo[a], l_hi[a], l_flo[a], l_fhi[a], EVa, n, p, f, ts,
                                         is_end, snl, snr, side)
                 if no_progress(box, a, p, n, nl, nr):
                     a = -1
                     guard += 1
             if a < 0:
                 lists = grow(lists, n_list + n)
-                leaf_triangles(eseg, off, n, lists, n_list)
+                leaf_triangles(eseg, off, n, ids0, lists, n_list)
                 axis[cur] = AXIS_LEAF
                 ints[cur, INDEX] = n_list - list_base
                 n_list += n
@@ -102,7 +111,7 @@ def run_jobs(args: tuple) -> list[tuple]:
     slowed down by other load does not hold up the rest) run on a thread pool of THREADS
     threads; returns exact_jobs' results in job order.
     """
-    job_n = args[10]
+    job_n = args[4]
     n_jobs = len(job_n)
     threads = max(1, int(THREADS))
     if threads == 1 or n_jobs < 2:

@@ -67,11 +67,11 @@ def build_kdtree(vertices: np.ndarray, node_start: int = 0, list_start: int = 0,
     for name, v in (("node_start", node_start), ("list_start", list_start), ("prim_start", prim_start)):
         if int(v) != v or v < 0:
             raise ValueError(f"{name} must be a non-negative integer, got {v!r}")
-    lo, hi, flo, fhi, okl, okh, klo, khi, smin, smax = bounds_kernel(check_vertices(vertices))
+    lo, hi, smin, smax = bounds_kernel(check_vertices(vertices))
     bmin, bmax = root_box(smin, smax)
     root = np.concatenate([bmin, bmax]).astype(np.float32)
     upper, u_lists, job_ids, job_off, job_n, job_box, guard = build_upper(lo, hi, root)
-    parts = jobs.run_jobs((lo, hi, flo, fhi, okl, okh, klo, khi, job_ids, job_off, job_n, job_box))
+    parts = jobs.run_jobs((lo, hi, job_ids, job_off, job_n, job_box))
     job_nodes = tuple(np.concatenate([pt[0][k] for pt in parts]) for k in range(4))
     e_lists, jn_nodes, jn_lists = (np.concatenate([pt[k] for pt in parts]) for k in (1, 2, 3))
     guard += sum(int(pt[4]) for pt in parts)
