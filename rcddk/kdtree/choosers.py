@@ -54,6 +54,11 @@ def _node_inputs(lo_q: np.ndarray, hi_q: np.ndarray, box_min: np.ndarray,
     return prep, box, lo_q.shape[0]
 
 
+def _per_event(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(3, 2n) array indexed by event id (exact module docstring) of per-bound arrays (3, n)."""
+    return np.ascontiguousarray(np.stack([lo, hi], axis=2).reshape(3, -1))
+
+
 def choose_split_binned(lo_q: np.ndarray, hi_q: np.ndarray, box_min: np.ndarray,
                         box_max: np.ndarray) -> SplitChoice:
     """The binned chooser (2.5, 2.6) on one node: triangles' quantised bounds (n, 3).
@@ -87,19 +92,18 @@ def choose_split_exact(lo_q: np.ndarray, hi_q: np.ndarray, box_min: np.ndarray,
     Triangle indices (local index = input order) are 0..n-1.
     """
     prep, box, n = _node_inputs(lo_q, hi_q, box_min, box_max)
+    pos, flag, ok, key = (_per_event(lo, hi) for lo, hi in ((prep.lo, prep.hi), (prep.flo, prep.fhi),
+                                                            (prep.okl, prep.okh), (prep.klo, prep.khi)))
     lists = np.empty(6 * max(n, 1), np.int32)
-    sort_events(prep.klo, prep.khi, prep.flo, prep.fhi, n, lists, 0)
+    sort_events(key, flag, n, lists, 0)
     ac = np.empty(3, np.float32)
     ap = np.empty(3, np.float32)
-    a, p, f, t, is_end, snl, snr, c = choose_exact(prep.lo, prep.hi, prep.flo, prep.fhi, prep.okl,
-                                                   prep.okh, lists, 0, n, box, ac, ap)
+    a, p, f, t, is_end, snl, snr, c = choose_exact(pos, flag, ok, lists, 0, n, box, ac, ap)
     lc = float(leaf_cost(n))
     if a < 0:
         return SplitChoice(-1, float("nan"), float(c), lc, n, 0, ac, ap, None)
     side = np.zeros(max(n, 1), np.uint8)
-    EV = lists[2 * a * n:2 * (a + 1) * n]
-    cl, cr = classify_exact(prep.lo[a], prep.hi[a], prep.flo[a], prep.fhi[a], EV, n, p, f, t,
-                            is_end, snl, snr, side)
+    cl, cr = classify_exact(pos, flag, a, lists, 2 * a * n, n, p, f, t, is_end, snl, snr, side)
     return SplitChoice(int(a), float(p), float(c), lc, int(cl), int(cr), ac, ap, side[:n].copy(),
                        flag=int(f), triangle=int(t), is_end=bool(is_end), sweep_left=int(snl),
                        sweep_right=int(snr))

@@ -6,10 +6,12 @@ sorted once at the root of an exact subtree and a child's lists are its parent's
 in order; the sweep is a single pass over them.
 
 The triangles are numbered 0..n-1 within an exact subtree, in the ascending order of their
-scene ids, so every index comparison of the rules is unchanged: gather_bounds copies their
+scene ids, so every index comparison of the rules is unchanged. gather_bounds copies their
 bounds into small arrays at the subtree root, which the sweeps and classifications of all
 its nodes then read from the first-level cache instead of the scene-wide arrays, and
-leaf_triangles maps the local numbers back to scene ids.
+leaf_triangles maps the local numbers back to scene ids. The arrays are indexed by event
+id (per axis: position, flag, f24-exactness and sort key of bound 2 * triangle + (0 lo,
+1 hi)), so the sweep reads an event's data without branching on its kind.
 """
 from __future__ import annotations
 
@@ -20,52 +22,16 @@ from .bounds import bound_data
 from .cost import BOTH, LEFT, RIGHT, split_cost, start_choice, surface_terms
 
 
-@njit(cache=True)
-def _sweep_axis(lo_a, hi_a, flo_a, fhi_a, okl_a, okh_a, EV, n, bmin, bmax, sa, yzs, yz, c_leaf):
-    """2.7 sweep of one axis over its 2n events in merge order (see _radix_events).
-
-    Returns (cost, p*, f*, t*, is_end, N_L, N_R); t* = -1 when no candidate beats C_leaf.
-    """
-    best = c_leaf
-    bp = np.float32(0.0)
-    bf = 0
-    bt = -1
-    bend = 0
-    bnl = 0
-    bnr = 0
-    nl = 0
-    nr = n
-    for k in range(2 * n):
-        ev = EV[k]
-        t = ev >> 1
-        is_end = ev & 1
-        if is_end:
-            p = hi_a[t]
-        else:
-            p = lo_a[t]
-        nr -= is_end
-        if p >= bmax:
-            break
-        if p > bmin and (okh_a[t] if is_end else okl_a[t]):
-            c = split_cost(sa, yzs, yz, p - bmin, nl, nr)
-            if c <= best:
-                best = c
-                bp = p
-                bf = fhi_a[t] if is_end else flo_a[t]
-                bt = t
-                bend = is_end
-                bnl = nl
-                bnr = nr
-        nl += 1 - is_end
-    return best, bp, bf, bt, bend != 0, bnl, bnr
-
-
-@njit(cache=True)
-def choose_exact(lo, hi, flo, fhi, okl, okh, events, off, n, box, axis_cost, axis_pos):
+@njit(cache=True, inline="always")
+def choose_exact(pos, flag, ok, events, off, n, box, axis_cost, axis_pos):
     """Exact split of a node (2.5 + 2.7) over its three event lists at events[off:off+6n].
 
-    Returns (axis or -1, p*, f*, t*, is_end, N_L, N_R, cost); axis_cost / axis_pos (3,)
-    receive each evaluated axis' best (NaN if not evaluated or skipped).
+    pos, flag, ok: (3, >= 2n) per-event data (module docstring). Returns (axis or -1, p*,
+    f*, t*, is_end, N_L, N_R, cost); axis_cost / axis_pos (3,) receive each evaluated axis'
+    best (NaN if not evaluated or skipped).
+    Each axis is one 2.7 sweep over its 2n events in merge order (see _radix_events),
+    written out here: a sweep function would take the arrays again, and numba counts a
+    reference to every array argument of every call (inlined too) on every node.
     """
     c_leaf, limit, order = start_choice(n, box, axis_cost, axis_pos)
     r_axis = -1
@@ -81,17 +47,44 @@ def choose_exact(lo, hi, flo, fhi, okl, okh, events, off, n, box, axis_cost, axi
         sa, yzs, yz, xy, xz = surface_terms(box, a)
         if not sa > 0:
             continue
-        EV = events[off + 2 * a * n: off + 2 * (a + 1) * n]
-        c, p, f, t, is_end, nl, nr = _sweep_axis(lo[a], hi[a], flo[a], fhi[a], okl[a], okh[a],
-                                                 EV, n, box[a], box[3 + a], sa, yzs, yz, c_leaf)
+        bmin = box[a]
+        bmax = box[3 + a]
+        base = off + 2 * a * n
+        c = c_leaf
+        p = np.float32(0.0)
+        f = 0
+        t = -1
+        end = 0
+        nl = 0
+        nr = 0
+        sl = 0
+        sr = n
+        for k in range(2 * n):
+            ev = events[base + k]
+            is_end = ev & 1
+            q = pos[a, ev]
+            sr -= is_end
+            if q >= bmax:
+                break
+            if q > bmin and ok[a, ev]:
+                cq = split_cost(sa, yzs, yz, q - bmin, sl, sr)
+                if cq <= c:
+                    c = cq
+                    p = q
+                    f = flag[a, ev]
+                    t = ev >> 1
+                    end = is_end
+                    nl = sl
+                    nr = sr
+            sl += 1 - is_end
         if t < 0:
             continue
         axis_cost[a] = c
         axis_pos[a] = p
         if c < limit:
-            return a, p, f, t, is_end, nl, nr, c
+            return a, p, f, t, end != 0, nl, nr, c
         if c < r_cost:
-            r_axis, r_p, r_f, r_t, r_end, r_nl, r_nr, r_cost = a, p, f, t, is_end, nl, nr, c
+            r_axis, r_p, r_f, r_t, r_end, r_nl, r_nr, r_cost = a, p, f, t, end != 0, nl, nr, c
     return r_axis, r_p, r_f, r_t, r_end, r_nl, r_nr, r_cost
 
 
@@ -122,32 +115,35 @@ def _exact_side(lo, hi, fl, fh, t, p, f, ts, is_end):
     return BOTH
 
 
-@njit(cache=True)
-def classify_exact(lo_a, hi_a, flo_a, fhi_a, EV, n, p, f, ts, is_end, nl, nr, side):
-    """Side of every triangle of an exact node (side indexed by triangle id); (n_L, n_R)."""
+@njit(cache=True, inline="always")
+def classify_exact(pos, flag, a, events, base, n, p, f, ts, is_end, nl, nr, side):
+    """Side of every triangle of an exact node split on axis a, whose events of that axis
+    are events[base:base+2n] (side indexed by triangle); (n_L, n_R).
+
+    Branch-free over the kinds of events: a triangle is classified at both of its events
+    (the same side twice) and counted at its start event.
+    """
+    force = RIGHT if nl == 0 else (LEFT if nr == 0 else 0)
     cl = 0
     cr = 0
     for k in range(2 * n):
-        ev = EV[k]
-        if ev & 1:
-            continue
+        ev = events[base + k]
         t = ev >> 1
-        if nl == 0:
-            s = RIGHT
-        elif nr == 0:
-            s = LEFT
-        else:
-            s = _exact_side(lo_a[t], hi_a[t], flo_a[t], fhi_a[t], t, p, f, ts, is_end)
+        s = force
+        if s == 0:
+            s = _exact_side(pos[a, 2 * t], pos[a, 2 * t + 1], flag[a, 2 * t], flag[a, 2 * t + 1],
+                            t, p, f, ts, is_end)
         side[t] = s
-        cl += s & LEFT
-        cr += s >> 1
+        start = 1 - (ev & 1)
+        cl += (s & LEFT) * start
+        cr += (s >> 1) * start
     return cl, cr
 
 
 @njit(cache=True)
-def _radix_events(kpos_s, flag_s, kpos_e, flag_e, n, out, base, a, b, hist):
+def _radix_events(key_a, flag_a, n, out, base, a, b, hist):
     """out[base:base+2n] = the 2n events of one axis of triangles 0..n-1 in the vendor's
-    merge order, as 2 * triangle + (1 for an end event).
+    merge order, as event ids 2 * triangle + (1 for an end event).
 
     The vendor merges the (lo, flag_lo) list of start events with the (hi, flag_hi) list of
     end events: smaller position first; at equal positions the end event first if
@@ -158,13 +154,10 @@ def _radix_events(kpos_s, flag_s, kpos_e, flag_e, n, out, base, a, b, hist):
     triangles' start/end pairs by index, then non-planar starts. A total order, so a child's
     event list is its parent's filtered in order (no re-sort) and the sweep is one pass.
     Stable LSD radix over the 34-bit (position key << 2 | group), the events laid out by
-    (triangle, start/end) beforehand; constant digits are skipped.
+    event id beforehand; constant digits are skipped.
     """
-    for t in range(n):
-        tt = np.uint64(2 * t)
-        a[2 * t] = (((np.uint64(kpos_s[t]) << np.uint64(2)) | np.uint64(flag_s[t])) << np.uint64(30)) | tt
-        end_key = ((np.uint64(kpos_e[t]) << np.uint64(2)) | np.uint64(flag_e[t])) << np.uint64(30)
-        a[2 * t + 1] = end_key | (tt + np.uint64(1))
+    for ev in range(2 * n):
+        a[ev] = (((np.uint64(key_a[ev]) << np.uint64(2)) | np.uint64(flag_a[ev])) << np.uint64(30)) | np.uint64(ev)
     m = 2 * n
     hist[:, :] = 0
     for k in range(m):
@@ -194,37 +187,38 @@ def _radix_events(kpos_s, flag_s, kpos_e, flag_e, n, out, base, a, b, hist):
 
 
 @njit(cache=True)
-def sort_events(klo, khi, flo, fhi, n, out, off):
+def sort_events(key, flag, n, out, off):
     """The three event lists of an exact subtree root of triangles 0..n-1 (sorted once), at
-    out[off:off+6n]."""
+    out[off:off+6n]; key, flag: (3, >= 2n) per-event sort keys and flags."""
     a = np.empty(max(2 * n, 1), np.uint64)
     b = np.empty(max(2 * n, 1), np.uint64)
     hist = np.zeros((5, 256), np.int64)
     for ax in range(3):
-        _radix_events(klo[ax], flo[ax], khi[ax], fhi[ax], n, out, off + 2 * ax * n, a, b, hist)
+        _radix_events(key[ax], flag[ax], n, out, off + 2 * ax * n, a, b, hist)
 
 
 @njit(cache=True)
-def gather_bounds(lo, hi, ids, n, l_lo, l_hi, l_flo, l_fhi, l_okl, l_okh, l_klo, l_khi):
-    """Columns 0..n-1 of the l_ arrays (3, >= n): the quantised bounds lo, hi (3, N) of the
-    triangles ids[0:n] (ascending) and their per-bound data (bounds.bound_data)."""
+def gather_bounds(lo, hi, ids, n, pos, flag, ok, key):
+    """Columns 0..2n-1 of the per-event arrays pos, flag, ok, key (3, >= 2n) (module
+    docstring) from the quantised bounds lo, hi (3, N) of the triangles ids[0:n] (ascending),
+    with the per-bound data of bounds.bound_data."""
     lob = lo.view(np.uint32)
     hib = hi.view(np.uint32)
     for ax in range(3):
         for k in range(n):
             t = ids[k]
-            l_lo[ax, k] = lo[ax, t]
-            l_hi[ax, k] = hi[ax, t]
+            pos[ax, 2 * k] = lo[ax, t]
+            pos[ax, 2 * k + 1] = hi[ax, t]
             fl, fh, okl, okh, kl, kh = bound_data(lob[ax, t], hib[ax, t])
-            l_flo[ax, k] = fl
-            l_fhi[ax, k] = fh
-            l_okl[ax, k] = okl
-            l_okh[ax, k] = okh
-            l_klo[ax, k] = kl
-            l_khi[ax, k] = kh
+            flag[ax, 2 * k] = fl
+            flag[ax, 2 * k + 1] = fh
+            ok[ax, 2 * k] = okl
+            ok[ax, 2 * k + 1] = okh
+            key[ax, 2 * k] = kl
+            key[ax, 2 * k + 1] = kh
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def split_events(ev, off, n, top, nl, nr, side):
     """The children's event lists from the parent's at ev[off:off+6n], filtered in order.
 
@@ -256,12 +250,15 @@ def split_events(ev, off, n, top, nl, nr, side):
     ev[lb] = keep
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def leaf_triangles(ev, off, n, ids, out, w):
     """The n triangles of an exact leaf into out[w:w+n] as scene ids (ids[local number]),
-    in the lo-sorted order of axis x."""
+    in the lo-sorted order of axis x.
+
+    Branch-free: every event is written and the position advances at start events, so out
+    must hold w + n + 1 entries (an end event last in the list writes one past the end).
+    """
     for k in range(off, off + 2 * n):
         e = ev[k]
-        if not e & 1:
-            out[w] = ids[e >> 1]
-            w += 1
+        out[w] = ids[e >> 1]
+        w += 1 - (e & 1)

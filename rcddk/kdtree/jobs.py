@@ -44,16 +44,13 @@ def exact_jobs(lo, hi, job_ids, job_off, job_n, job_box, j0, j1):
 
     eseg = np.empty(6 * MAX_TDN * 16, np.int32)
     side = np.zeros(MAX_TDN, np.uint8)
-    l_lo = np.empty((3, MAX_TDN), np.float32)
-    l_hi = np.empty((3, MAX_TDN), np.float32)
-    l_flo = np.empty((3, MAX_TDN), np.uint8)
-    l_fhi = np.empty((3, MAX_TDN), np.uint8)
-    l_okl = np.empty((3, MAX_TDN), np.bool_)
-    l_okh = np.empty((3, MAX_TDN), np.bool_)
-    l_klo = np.empty((3, MAX_TDN), np.uint32)
-    l_khi = np.empty((3, MAX_TDN), np.uint32)
+    pos = np.empty((3, 2 * MAX_TDN), np.float32)
+    flag = np.empty((3, 2 * MAX_TDN), np.uint8)
+    ok = np.empty((3, 2 * MAX_TDN), np.bool_)
+    key = np.empty((3, 2 * MAX_TDN), np.uint32)
     axis_cost = np.empty(3, np.float32)
     axis_pos = np.empty(3, np.float32)
+    box = np.empty(6, np.float32)
 
     for j in range(j0, j1):
         node_base = n_nodes
@@ -61,29 +58,28 @@ def exact_jobs(lo, hi, job_ids, job_off, job_n, job_box, j0, j1):
         n0 = job_n[j]
         ids0 = job_ids[job_off[j]:job_off[j] + n0]
         eseg = grow(eseg, 6 * n0)
-        gather_bounds(lo, hi, ids0, n0, l_lo, l_hi, l_flo, l_fhi, l_okl, l_okh, l_klo, l_khi)
-        sort_events(l_klo, l_khi, l_flo, l_fhi, n0, eseg, 0)
+        gather_bounds(lo, hi, ids0, n0, pos, flag, ok, key)
+        sort_events(key, flag, n0, eseg, 0)
         stack = new_stack(n0, job_box[j])
         sp = 1
         while sp > 0:
             sp -= 1
             cur = n_nodes
-            off, n, depth, box, nodes = open_node(stack, sp, nodes, cur, node_base)
+            off, n, depth, nodes = open_node(stack, sp, nodes, cur, node_base, box)
             axis, split, ints, _ = nodes
             n_nodes += 1
             a = -1
             if n > MAX_LEAF:
-                a, p, f, ts, is_end, snl, snr, c = choose_exact(l_lo, l_hi, l_flo, l_fhi, l_okl, l_okh,
-                                                                eseg, off, n, box, axis_cost, axis_pos)
+                a, p, f, ts, is_end, snl, snr, c = choose_exact(pos, flag, ok, eseg, off, n, box,
+                                                                axis_cost, axis_pos)
             if a >= 0:
-                EVa = eseg[off + 2 * a * n: off + 2 * (a + 1) * n]
-                nl, nr = classify_exact(l_lo[a], l_hi[a], l_flo[a], l_fhi[a], EVa, n, p, f, ts,
-                                        is_end, snl, snr, side)
+                nl, nr = classify_exact(pos, flag, a, eseg, off + 2 * a * n, n, p, f, ts, is_end,
+                                        snl, snr, side)
                 if no_progress(box, a, p, n, nl, nr):
                     a = -1
                     guard += 1
             if a < 0:
-                lists = grow(lists, n_list + n)
+                lists = grow(lists, n_list + n + 1)
                 leaf_triangles(eseg, off, n, ids0, lists, n_list)
                 axis[cur] = AXIS_LEAF
                 ints[cur, INDEX] = n_list - list_base

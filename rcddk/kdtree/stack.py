@@ -59,11 +59,12 @@ def new_stack(n, box):
 
 
 @njit(cache=True, inline="always")
-def open_node(stack, sp, nodes, cur, base):
+def open_node(stack, sp, nodes, cur, base, box):
     """Record work item sp as node cur; its parent's right-child field gets cur - base.
 
-    Returns (segment offset, count, depth, box copy, nodes); the node's axis and index
-    are for the caller to set.
+    box (6,) receives the item's box (a caller's buffer: a copy per node would be an
+    allocation per node). Returns (segment offset, count, depth, nodes); the node's axis
+    and index are for the caller to set.
     """
     s_int, s_box = stack
     axis, split, ints, boxes = nodes
@@ -78,12 +79,12 @@ def open_node(stack, sp, nodes, cur, base):
     depth = s_int[sp, 3]
     if patch >= 0:
         ints[patch, INDEX] = cur - base
-    box = s_box[sp].copy()
+    box[:] = s_box[sp]
     boxes[cur] = box
     split[cur] = 0
     ints[cur, COUNT] = n
     ints[cur, DEPTH] = depth
-    return off, n, depth, box, (axis, split, ints, boxes)
+    return off, n, depth, (axis, split, ints, boxes)
 
 
 @njit(cache=True, inline="always")

@@ -50,13 +50,14 @@ def build_upper(lo, hi, root):
     counts = np.zeros((3, N_PLANES, 2), np.int64)
     axis_cost = np.empty(3, np.float32)
     axis_pos = np.empty(3, np.float32)
+    box = np.empty(6, np.float32)
 
     stack = new_stack(n_tri, root)
     sp = 1
     while sp > 0:
         sp -= 1
         cur = n_nodes
-        off, n, depth, box, nodes = open_node(stack, sp, nodes, cur, 0)
+        off, n, depth, nodes = open_node(stack, sp, nodes, cur, 0, box)
         axis, split, ints, _ = nodes
         n_nodes += 1
         if depth > 0 and n > MAX_LEAF and n <= MAX_TDN:
