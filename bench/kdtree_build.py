@@ -7,7 +7,8 @@ few runs (compile excluded) with the tree statistics.
 
     .venv/bin/python bench/kdtree_build.py [--runs 5]
 
-Target: 64k triangles in <= 100 ms on a 2-core machine.
+Targets (issue 16, the hardware tree builder's figure): 64k random triangles in <= 20 ms
+and the 64k sphere in <= 40 ms on a 2-core machine.
 """
 from __future__ import annotations
 
