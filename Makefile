@@ -19,12 +19,11 @@ FAST := not slow and not oracle and not e2e
 TEST_WORKERS ?= $(shell expr $$(nproc 2>/dev/null || echo 1) \* 2)
 XDIST := -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 # Every variant's kernels, compiled ahead in parallel processes (2 at a time) for the
-# targets whose tests use them all; about a second when the cache is warm. f24 first, the
-# kd-tree builder beside it: most tests need those two; each texture set waits for its plain
-# set (rcdevice_sim/warmup.py). `make test` and `make check` start it in the background
-# and the suite at once: the tests that need no kernel run while the kernels compile, and a
-# test that needs one waits for the warmup's entry instead of compiling it too (rcsdk/jitwait.py).
-WARMUP_ALL := $(PY) -m rcdevice_sim warmup --precision f24 f24x f64
+# targets whose tests use them all; about a second when the cache is warm. f24x first: its
+# kernels take longest, and each texture set waits for its plain set (rcdevice_sim/warmup.py).
+# In the foreground: the suite keeps both cores busy on its own, so a warmup beside it
+# (--background) gained nothing (5:22 against 5:27 on a fresh clone, docs/performance.md).
+WARMUP_ALL := $(PY) -m rcdevice_sim warmup --precision f24x f24 f64
 
 .PHONY: demo test check soak warmup lint venv oracle-deps golden golden-streams clean
 
@@ -52,7 +51,7 @@ demo: $(STAMP)
 	$(PY) -m examples.demo
 
 test: $(STAMP) $(ORACLE_STAMP)
-	$(WARMUP_ALL) --background
+	$(WARMUP_ALL)
 	$(PY) -m pytest $(XDIST)
 
 # ruff over the repository, mypy over the host-side packages (settings in pyproject.toml).
@@ -66,7 +65,7 @@ lint: $(LINT_STAMP)
 
 # The fast subset (no cold compile, no oracle, no server processes), on every core.
 check: $(STAMP)
-	$(WARMUP_ALL) --background
+	$(WARMUP_ALL)
 	$(PY) -m pytest $(XDIST) -m "$(FAST)"
 
 

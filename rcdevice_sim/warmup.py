@@ -21,8 +21,8 @@ about a second.
 While it runs, a warmup holds the lock ``rcsdk.jitwait`` reads, so another process of the SDK
 that misses a kernel in the folder waits for the warmup's entry instead of compiling it too.
 ``--background`` returns at once with the lock taken and leaves the work to a process of its
-own: ``make test`` starts the suite beside it, and the tests that need no kernel run while
-the kernels compile.
+own: ``make demo`` starts the demo beside it, and the first example renders once the
+kernels it needs are saved.
 
 The device kernels compile on a frame of an empty scene (a one-leaf tree, no primitive) at
 16 x 16 pixels, with ``SIMX.force_full`` set for the texture unit: numba compiles a

@@ -1,11 +1,11 @@
 """A process that misses the SDK's kernel cache while a warmup compiles into it waits for the
 warmup's entry instead of compiling the same kernel a second time.
 
-Why: ``make test`` starts the warmup in the background (``warmup --background``) and runs the
-suite at once, so the tests that need no kernel (the register map, the encoders, the links,
-the API's state) use the minutes the compile takes; a test that needs a kernel the warmup has
-not saved yet would otherwise compile it itself, the same work twice on the same cores. A
-user's script started while ``make demo``'s warmup runs gains the same way.
+Why: ``make demo`` starts the warmup in the background (``warmup --background``) and the
+demo at once, so the first example renders as soon as the kernels it needs are saved (the
+f24 set and the kd-tree builder, compiled side by side) while the texture unit's set still
+compiles; without the wait the demo would compile those kernels itself, the same work twice
+on the same cores. A user's script started while a warmup runs gains the same way.
 
 How: a warmup holds a shared ``flock`` on ``<cache folder>/.warmup-running`` (``running``)
 from before its first child starts until its last one ends; the kernel ends the lock with
