@@ -21,8 +21,6 @@ XDIST := -n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder
 # Every variant's kernels, compiled ahead in parallel processes (2 at a time) for the
 # targets whose tests use them all; about a second when the cache is warm. f24x first: its
 # kernels take longest, and each texture set waits for its plain set (rcdevice_sim/warmup.py).
-# In the foreground: the suite keeps both cores busy on its own, so a warmup beside it
-# (--background) gained nothing (5:22 against 5:27 on a fresh clone, docs/performance.md).
 WARMUP_ALL := $(PY) -m rcdevice_sim warmup --precision f24x f24 f64
 
 .PHONY: demo test check soak warmup lint venv oracle-deps golden golden-streams clean
@@ -42,12 +40,10 @@ $(ORACLE_STAMP): scripts/install_oracle_deps.sh | $(STAMP)
 
 oracle-deps: $(ORACLE_STAMP)
 
-# The demo's kernels (f24 without the texture unit and the kd-tree builder side by side, then
-# f24 with it) compile in a background warmup while the demo starts: its first example waits
-# for the first two only, and the texture set compiles while the first examples render (the
-# table marks the examples that shared the cores with it). A warm cache skips all that.
+# The demo's kernels (f24 with and without the texture unit, the kd-tree builder) compile
+# in parallel processes first; a warm cache skips that in about a second.
 demo: $(STAMP)
-	$(PY) -m rcdevice_sim warmup --background
+	$(PY) -m rcdevice_sim warmup
 	$(PY) -m examples.demo
 
 test: $(STAMP) $(ORACLE_STAMP)

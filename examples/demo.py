@@ -4,9 +4,7 @@ Each example runs in the framework's test mode (3 frames) at 800x480 and writes
 out/<example>_<frame>.png; the demo then writes out/contact_sheet.png (frame 0 of every
 example, labelled) and prints a table of the triangles and the frame times, the total
 time and the time of the first frame (which includes compiling or loading the numba
-kernels of the kd-tree builder and of the device, or waiting for the warmup that ``make
-demo`` starts in the background to save them; an example rendered while that warmup still
-compiled is marked in the table). The frames' progress is a tqdm bar; while
+kernels of the kd-tree builder and of the device). The frames' progress is a tqdm bar; while
 kernels compile, the bar's line says so (rcsdk.jitnotice).
 
     python -m examples.demo [--size 800x480] [--out out] [--device URL] [--only NAME ...]
@@ -27,8 +25,6 @@ import time
 
 import numpy as np
 from tqdm import tqdm
-
-from rcsdk import jitcache, jitwait
 
 from . import EXAMPLES, example_class
 
@@ -84,9 +80,8 @@ def _ms(seconds: float) -> str:
     return f"{seconds * 1e3:.1f}"
 
 
-def table(runs, warming: frozenset[str] = frozenset()) -> str:
-    """The markdown table of the runs' triangles and times; the examples of ``warming`` (run
-    while a warmup compiled beside them, on the same cores) are marked ``*``."""
+def table(runs) -> str:
+    """The markdown table of the runs' triangles and times."""
     head = ["example", "triangles", "init", "frame 0", "frame", "api", "build", "upload",
             "render", "readback", "rcReadPixels"]
     rows = []
@@ -94,7 +89,7 @@ def table(runs, warming: frozenset[str] = frozenset()) -> str:
         later = r.frames[1:] or r.frames
         keys = ("total", "api", "build", "upload", "render", "readback", "pixels")
         mean = {k: float(np.mean([getattr(f, k) for f in later])) if later else 0.0 for k in keys}
-        rows.append([r.name + (" *" if r.name in warming else ""), str(r.triangles), _ms(r.init),
+        rows.append([r.name, str(r.triangles), _ms(r.init),
                      _ms(r.frames[0].total) if r.frames else "-",
                      *(_ms(mean[k]) for k in keys)])
     widths = [max(len(row[i]) for row in [head] + rows) for i in range(len(head))]
@@ -127,8 +122,7 @@ def main(argv: list[str] | None = None):
     print(f"rendering {len(names)} examples of the Programming Guide, 3 frames each at "
           f"{width}x{height} on {device} into {a.out}/")
     t0 = time.perf_counter()
-    runs, first, warming = [], None, set()
-    folder = jitcache.configure()
+    runs, first = [], None
     with tqdm(total=3 * len(names), unit="frame", file=sys.stderr, disable=None,
               dynamic_ncols=True) as bar:
         show, example = compile_line(bar)
@@ -138,8 +132,6 @@ def main(argv: list[str] | None = None):
             run = app.run(out_dir=a.out, device=a.device, progress=lambda f: bar.update(),
                           log=lambda msg: bar.write(msg, file=sys.stderr), compile_line=show)
             runs.append(run)
-            if jitwait.warmup_running(folder):
-                warming.add(name)
             if first is None and run.frames:
                 first = run.init + run.frames[0].total
     sheet = contact_sheet([(r.name, r.frames[0].image) for r in runs if r.frames])
@@ -148,11 +140,8 @@ def main(argv: list[str] | None = None):
     sheet.save(sheet_path)
     total = time.perf_counter() - t0
     print()
-    print(table(runs, frozenset(warming)))
+    print(table(runs))
     print()
-    if warming:
-        print("* rendered while the warmup compiled other kernels beside it (make demo starts it "
-              "in the background): its times include that contention")
     print(f"{sum(len(r.frames) for r in runs)} frames of {len(runs)} examples in {total:.1f} s; "
           f"first frame {first:.1f} s (compiling or loading the numba kernels: the first "
           f"example's on_initialize and frame 0)")

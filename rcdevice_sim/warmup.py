@@ -18,12 +18,6 @@ folder; a mark there means the set is compiled for these sources (the folder is 
 them) in this checkout (the mark names it), so a second warmup starts no process and costs
 about a second.
 
-While it runs, a warmup holds the lock ``rcsdk.jitwait`` reads, so another process of the SDK
-that misses a kernel in the folder waits for the warmup's entry instead of compiling it too.
-``--background`` returns at once with the lock taken and leaves the work to a process of its
-own: ``make demo`` starts the demo beside it, and the first example renders once the
-kernels it needs are saved.
-
 The device kernels compile on a frame of an empty scene (a one-leaf tree, no primitive) at
 16 x 16 pixels, with ``SIMX.force_full`` set for the texture unit: numba compiles a
 function whole whatever the data, and the frame goes through ``Device.run_frame``, so the
@@ -49,7 +43,6 @@ from importlib.metadata import entry_points
 
 import numpy as np
 
-from rcsdk import jitwait
 from rcsdk.jitcache import ROOT
 from rchal.spec.records import KD_NODE
 from rchal.spec.registers import AST, CONFIG, CONTROL, SIMX, VARIANTS
@@ -63,8 +56,6 @@ TICK_S = 1.0
 COMPILED = "compiled"
 TIMEOUT_S = 1800
 """One compile takes minutes on a busy 2-core machine; a hung child must still end."""
-LOG_NAME = "warmup.log"
-"""A background warmup's lines, in the cache folder."""
 
 
 def kernel_sets(precisions) -> list[tuple[str, bool]]:
@@ -162,7 +153,6 @@ def _child(spec: str) -> int:
     from rcsdk.jitnotice import CompileCounter
 
     locked_saves(config.CACHE_DIR)
-    jitwait.disable()
     with CompileCounter() as counter:
         if spec.startswith("device:"):
             precision, tex = spec[len("device:"):].split(",")
@@ -187,16 +177,12 @@ def _entry_points() -> dict:
 
 
 def jobs(precisions, device_only: bool = False) -> list[str]:
-    """The child specs of a warmup in the order they start: the first precision's kernel set
-    without the texture unit, the other packages' warmups (unless ``device_only``), the other
-    plain sets, then the sets with the texture unit. Most frames need the first precision's
-    plain set and the kd-tree builder, so a process waiting for them (``rcsdk.jitwait``) waits
-    least; a texture set loads its plain set's per-ray kernels (``after``)."""
-    sets = kernel_sets(precisions)
-    plain = [f"device:{p},notex" for p, tex in sets if not tex]
-    textured = [f"device:{p},tex" for p, tex in sets if tex]
-    others = [] if device_only else sorted(_entry_points())
-    return plain[:1] + others + plain[1:] + textured
+    """The child specs of a warmup: the kernel sets of ``precisions``, then the other
+    packages' warmups (unless ``device_only``)."""
+    specs = [f"device:{p},{'tex' if tex else 'notex'}" for p, tex in kernel_sets(precisions)]
+    if not device_only:
+        specs += sorted(_entry_points())
+    return specs
 
 
 def after(spec: str, specs: list[str]) -> str | None:
@@ -276,15 +262,18 @@ def run(specs: list[str], parallel: int = JOBS, show=None) -> int:
 
 def _schedule(specs: list[str], parallel: int, one) -> list[int]:
     """Run ``one(spec)`` for every spec on ``parallel`` threads, each once the spec it waits
-    for (``after``) has ended (a failed one too: the later set then compiles whole), the
-    ready ones in the order of ``specs``. Returns the codes in the order of ``specs``."""
+    for (``after``) has ended (a failed one too: the later set then compiles whole). Of the
+    ready specs, one that another waits for goes first, then the order of ``specs``.
+    Returns the codes in the order of ``specs``."""
     cond = threading.Condition()
     pending = list(specs)
     ended: set[str] = set()
     codes: dict[str, int] = {}
 
     def ready() -> str | None:
-        return next((s for s in pending if after(s, specs) in (None, *ended)), None)
+        waited_for = {after(s, specs) for s in pending}
+        free = [s for s in pending if after(s, specs) in (None, *ended)]
+        return next((s for s in free if s in waited_for), free[0] if free else None)
 
     def worker() -> None:
         while True:
@@ -316,10 +305,6 @@ def main(argv: list[str]) -> int:
     p.add_argument("--device-only", action="store_true",
                    help="only the device kernels, not the other packages' warmups")
     p.add_argument("--jobs", type=int, default=JOBS, help=f"processes at a time (default {JOBS})")
-    p.add_argument("--background", action="store_true",
-                   help="return at once and compile in a background process (its lines go to "
-                        f"{LOG_NAME} in the cache folder); a process that needs one of its "
-                        "kernels meanwhile waits for it instead of compiling it too")
     p.add_argument("--child", help=argparse.SUPPRESS)
     a = p.parse_args(argv)
     if a.child:
@@ -333,25 +318,7 @@ def main(argv: list[str]) -> int:
         print(f"warmup: the {len(specs)} kernel sets are in the cache {config.CACHE_DIR}",
               file=sys.stderr)
         return 0
-    if a.background:
-        return _background([x for x in argv if x != "--background"], config.CACHE_DIR, len(pending))
-    with jitwait.running(config.CACHE_DIR):
-        failed = run(pending, a.jobs)
+    failed = run(pending, a.jobs)
     print(f"warmup done in {time.perf_counter() - t0:.1f} s" + (f", {failed} failed" if failed else ""),
           file=sys.stderr)
     return 1 if failed else 0
-
-
-def _background(argv: list[str], folder: str, count: int) -> int:
-    """Start this warmup (``argv``, without ``--background``) in its own session and return:
-    the lock of a running warmup (``rcsdk.jitwait``) is taken here, before the return, and the
-    process inherits it, so a process started right after this one already waits for the
-    kernels instead of compiling them."""
-    log = pathlib.Path(folder) / LOG_NAME
-    with jitwait.running(folder) as fd, open(log, "w") as out:
-        proc = subprocess.Popen([sys.executable, "-m", "rcdevice_sim", "warmup", *argv],
-                                stdin=subprocess.DEVNULL, stdout=out, stderr=out,
-                                pass_fds=(fd,), start_new_session=True)
-    print(f"warmup: compiling {count} kernel sets in the background (process {proc.pid}, "
-          f"lines in {log}); a process that needs one of them waits for it", file=sys.stderr)
-    return 0

@@ -35,8 +35,6 @@ import tempfile
 import time
 from collections.abc import Mapping
 
-from . import jitwait
-
 JIT_SOURCES = ("rcdevice_sim", "rcddk/kdtree", "rchal/spec")
 """The folders whose sources key the cache: every jitted function lives in the first two
 (the device model, the kd-tree builder, which imports nothing else of rcddk), and the
@@ -44,9 +42,6 @@ register and record constants they compile in come from ``rchal.spec``."""
 NOT_COMPILED = ("rcdevice_sim/serve", "rcdevice_sim/warmup.py")
 """Folders and files inside JIT_SOURCES that no kernel imports (the device server, the
 warmup command): a change there compiles nothing again."""
-WARMED = ("rcdevice_sim", "rcddk.kdtree")
-"""The packages whose kernels ``python -m rcdevice_sim warmup`` compiles: a miss of theirs
-waits for a running warmup (``rcsdk.jitwait``)."""
 ENV_OVERRIDE = "NUMBA_CACHE_DIR"
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 """The folder that holds the SDK's packages (installed side by side)."""
@@ -114,8 +109,7 @@ def configure() -> pathlib.Path:
     """Point numba's cache at ``cache_dir()`` (once per process) and return the folder.
 
     Sets ``numba.config.CACHE_DIR`` and not the environment, so that a subprocess (a device
-    server, a test's copy of the sources) computes its own key from its own sources; a miss
-    there while a warmup compiles into the folder waits for the warmup (``rcsdk.jitwait``).
+    server, a test's copy of the sources) computes its own key from its own sources.
     """
     global _configured
     if _configured is not None:
@@ -129,6 +123,5 @@ def configure() -> pathlib.Path:
             path.mkdir(parents=True, exist_ok=True)
         prune(path)
     config.CACHE_DIR = str(path)
-    jitwait.install(path, WARMED)
     _configured = path
     return path

@@ -17,10 +17,6 @@ What a compile is called comes from the describers: ``describe(prefix, fn)`` reg
 starts with ``prefix``; the packages register theirs at import (rcdevice_sim: the device
 kernels and their variant, rcddk: the kd-tree builder). A compile no describer claims (a
 user's own numba code) shows nothing.
-
-A process that waits for a running warmup's entry instead of compiling (``rcsdk.jitwait``)
-raises ``jitwait.WAIT_EVENT`` with the same data; the line then reads ``waiting for the
-warmup in progress to compile the device kernels for f24 (...) 12 s``.
 """
 from __future__ import annotations
 
@@ -31,14 +27,10 @@ from collections.abc import Callable
 
 from numba.core import config, event
 
-from .jitwait import WAIT_EVENT
-
 MERGE_S = 1.0
 """Compiles this close to each other share one line."""
 TICK_S = 1.0
 """How often the line is redrawn on a terminal."""
-WAIT_VERB = "waiting for the warmup in progress to compile "
-"""The line's words while this process waits for a warmup's entry (``rcsdk.jitwait``)."""
 
 Describer = Callable[[object, tuple], "str | None"]
 _describers: dict[str, Describer] = {}
@@ -105,8 +97,6 @@ class CompileNotice(event.Listener):
     # numba's listener interface
     def on_start(self, ev) -> None:
         label = describe_compile(ev.data["dispatcher"], ev.data["args"])
-        if label is not None:
-            label = (WAIT_VERB if ev.kind == WAIT_EVENT else "compiling ") + label
         with self._lock:
             if self._depth == 0 and label is None:
                 return
@@ -133,7 +123,7 @@ class CompileNotice(event.Listener):
     # the line
     def text(self, now: float | None = None) -> str:
         t = (time.perf_counter() if now is None else now) - self._t0
-        return f"{self._label} (first run only, cached in {config.CACHE_DIR}) {t:.0f} s"
+        return f"compiling {self._label} (first run only, cached in {config.CACHE_DIR}) {t:.0f} s"
 
     def _run(self) -> None:
         shown = False
@@ -167,12 +157,10 @@ class CompileNotice(event.Listener):
 
     def install(self) -> "CompileNotice":
         event.register("numba:compile", self)
-        event.register(WAIT_EVENT, self)
         return self
 
     def uninstall(self) -> None:
         event.unregister("numba:compile", self)
-        event.unregister(WAIT_EVENT, self)
         self.wait(self.merge_s + self.tick_s + 1.0)
 
     def __enter__(self) -> "CompileNotice":

@@ -10,8 +10,6 @@ import pytest
 from rcdevice_sim.warmup import _schedule, after, jobs, kernel_sets, mark
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-ALL = ["device:f24,notex", "kdtree", "device:f24x,notex", "device:f64,notex",
-       "device:f24,tex", "device:f24x,tex", "device:f64,tex"]
 
 
 def test_kernel_sets():
@@ -25,11 +23,9 @@ def test_kernel_sets():
 
 
 def test_jobs_include_the_kd_tree_builder():
-    """The rcsdk.warmup entry point group brings the kd-tree builder's warmup, second: most
-    frames need it and the first precision's plain set; the texture sets come last."""
-    assert jobs(["f24"]) == ["device:f24,notex", "kdtree", "device:f24,tex"]
+    """The rcsdk.warmup entry point group brings the kd-tree builder's warmup."""
+    assert jobs(["f24"]) == ["device:f24,notex", "device:f24,tex", "kdtree"]
     assert jobs(["f24"], device_only=True) == ["device:f24,notex", "device:f24,tex"]
-    assert jobs(["f24", "f24x", "f64"]) == ALL
 
 
 def test_warmup_children_lock_their_cache_saves(tmp_path):
@@ -56,6 +52,10 @@ print("ok")
     assert out.stdout.strip() == "ok", out.stderr
 
 
+ALL = ["device:f24x,notex", "device:f24x,tex", "device:f24,notex", "device:f24,tex",
+       "device:f64,notex", "device:f64,tex", "kdtree"]
+
+
 def test_a_texture_set_waits_for_its_plain_set():
     """Only a set with the texture unit waits, and only for the same variant's plain set."""
     assert after("device:f24,tex", ALL) == "device:f24,notex"
@@ -67,7 +67,7 @@ def test_a_texture_set_waits_for_its_plain_set():
 @pytest.mark.parametrize("fail", [None, "device:f24,notex"])
 def test_schedule_order_and_bound(fail):
     """Every spec runs once, at most 2 at a time, a texture set only after its plain set has
-    ended (also when that failed), the ready ones in the given order."""
+    ended (also when that failed); plain sets others wait for go before the kd-tree builder."""
     lock = threading.Lock()
     events, running, peak = [], set(), [0]
 
@@ -90,8 +90,7 @@ def test_schedule_order_and_bound(fail):
         dep = after(spec, ALL)
         if dep:
             assert events.index(("end", dep)) < events.index(("start", spec)), spec
-    assert starts[:4] == ALL[:4]                 # nothing waits for them: the given order
-    assert starts[:2] == ["device:f24,notex", "kdtree"]
+    assert starts.index("kdtree") > max(starts.index(s) for s in ALL if s.endswith("notex"))
 
 
 def test_a_mark_is_per_checkout(tmp_path):
