@@ -199,7 +199,7 @@ def main(argv=None) -> None:
     rows.append(("device f64 primary", f"{f64:7.2f} Mrays/s  ({t64 * 1e3:.1f} ms/frame)"))
     rows.append(("embree 1 thread", f"{emb1:7.2f} Mrays/s"))
     rows.append(("embree 2 processes", f"{emb2:7.2f} Mrays/s"))
-    rows.append(("ratio device f24 / embree 2", f"{f24 / emb2:7.2f}  (target >= 0.5)"))
+    rows.append(("ratio device f24 / embree 2", f"{f24 / emb2:7.2f}  (target >= 1.0, issue 16)"))
     rows.append(("ratio device f24 / embree 1", f"{f24 / emb1:7.2f}"))
     rays_l = sum(rep[f"ray_count_{k}"] for k in range(6))
     rows.append(("device f24, 4 shadowed lights", f"{W * H / tl / 1e6:7.2f} Mpixels/s, "
