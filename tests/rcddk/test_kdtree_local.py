@@ -48,6 +48,7 @@ def test_gathered_bounds_match_prepare(kind):
         np.testing.assert_array_equal(got[:, 0:2 * m:2], getattr(ref, lo_name)[:, ids], err_msg=name)
         np.testing.assert_array_equal(got[:, 1:2 * m:2], getattr(ref, hi_name)[:, ids], err_msg=name)
 
+
 def _scene(kind: str) -> np.ndarray:
     """Triangles (n, 3, 3) with many exact subtrees: random, coplanar, duplicated, zero-area."""
     rng = np.random.default_rng(7)
