@@ -47,6 +47,31 @@ def finite(a: np.ndarray) -> bool:
     return a.size == 0 or bool(np.abs(a).max() <= F32_MAX)
 
 
+def float32_of(a: np.ndarray) -> np.ndarray | None:
+    """``a`` (float64) rounded to float32, contiguous, or None where ``finite(a)`` fails.
+
+    The test is made on the rounded values (their largest and smallest: two passes over half
+    the bytes, contiguous whatever the layout of ``a``, and no temporary), and on ``a``
+    itself only when a rounded value is float32's maximum:
+    a value just past it rounds down to it; NaN and what is beyond round to NaN and inf.
+    Two-dimensional ``a`` is converted a column at a time (a strided view's cast loop runs
+    per row otherwise).
+    """
+    out = np.empty(a.shape, dtype=np.float32)
+    with np.errstate(over="ignore"):
+        if a.ndim == 2:
+            for j in range(a.shape[1]):
+                out[:, j] = a[:, j]
+        else:
+            out[...] = a
+    if out.size == 0:
+        return out
+    hi, lo = out.max(), out.min()   # NaN fails every comparison below
+    if hi < F32_MAX and lo > -F32_MAX:
+        return out
+    return out if hi <= F32_MAX and lo >= -F32_MAX and finite(a) else None
+
+
 def int32(value: int) -> int:
     """The low 32 bits of an integer as a signed int32 (what C does with an RCfixed)."""
     return (int(value) + 2 ** 31) % 2 ** 32 - 2 ** 31

@@ -168,17 +168,27 @@ def check_extent(ctx, which: int, lo: int, hi: int) -> None:
     check_bounds(nbytes, offset, stride, size * dtype.itemsize, lo, hi, a.kind.name)
 
 
+def _span(indices: np.ndarray | range) -> tuple[int, int]:
+    """(smallest, largest) of non-empty indices; a range's from its ends."""
+    if isinstance(indices, range):
+        return min(indices[0], indices[-1]), max(indices[0], indices[-1])
+    return int(indices.min()), int(indices.max())
+
+
 def gather(raw: np.ndarray, offset: int, stride: int, size: int, dtype: np.dtype,
-           indices: np.ndarray) -> np.ndarray:
+           indices: np.ndarray | range) -> np.ndarray:
     """(n, size) values of ``dtype`` for the vertices ``indices`` (bounds checked before).
 
     A strided view of ``raw`` holds one row per vertex up to the largest index (numpy checks
     that it fits); taking the rows copies only the values, where a gather of byte positions
     built an index array eight times the size of the data. Indices that are a run (the
-    usual draw) give a view of the rows instead of a copy: ``read`` converts what it gets.
+    usual draw; a range of step 1 is one without a look at it) give a view of the rows
+    instead of a copy: ``read`` converts what it gets.
     """
-    rows = np.ndarray((int(indices.max()) + 1, size), dtype=dtype, buffer=np.ascontiguousarray(raw),
+    rows = np.ndarray((_span(indices)[1] + 1, size), dtype=dtype, buffer=np.ascontiguousarray(raw),
                       offset=offset, strides=(stride, dtype.itemsize))
+    if isinstance(indices, range):
+        return rows[indices.start:indices.stop] if indices.step == 1 else rows[np.asarray(indices)]
     first = int(indices[0])
     if int(indices[-1]) - first == len(indices) - 1 and (np.diff(indices) == 1).all():
         return rows[first:first + len(indices)]
@@ -197,21 +207,25 @@ def to_float(values: np.ndarray, type_: int, normalized: bool) -> np.ndarray:
     return v / (2.0 ** bits - 1.0)
 
 
-def read(ctx, which: int, indices: np.ndarray) -> np.ndarray:
-    """Float64 (n, size) values of an array for ``indices``."""
+def read(ctx, which: int, indices: np.ndarray | range, keep_float32: bool = False) -> np.ndarray:
+    """Float64 (n, size) values of an array for ``indices`` (vertex numbers, an array or a
+    range); with ``keep_float32`` an array
+    read as float32 gives its float32 values as they are (a view of client memory when the
+    indices are a run: never written), for a caller that converts them where it stores them
+    (every float32 is a float64: the same values, without a float64 copy between)."""
     a = ctx.arrays[which]
     dtype, size = read_as(ctx, which)
     if len(indices) == 0:
         vals = np.zeros((0, size), dtype=dtype)
     else:
         nbytes, offset, stride = a.layout(ctx)
-        need = check_bounds(nbytes, offset, stride, size * dtype.itemsize, int(indices.min()),
-                            int(indices.max()), a.kind.name)
+        need = check_bounds(nbytes, offset, stride, size * dtype.itemsize, *_span(indices),
+                            a.kind.name)
         vals = gather(a.source(ctx, need), offset, stride, size, dtype, indices)
     if which == RC_MATRIX_INDEX_ARRAY_OES:
         return vals.astype(np.int64)
     if dtype.kind == "f":
-        return vals.astype(np.float64)
+        return vals if keep_float32 else vals.astype(np.float64)
     if a.type == RC_FIXED and which == RC_TEXTURE_COORD_ARRAY and ctx.compat.has("fixed_texcoords"):
         return vals.astype(np.float64)  # the vendor forgot the 2^-16
     if a.type == RC_FIXED and which == RC_VERTEX_ARRAY and ctx.compat.has("fixed_unsigned"):

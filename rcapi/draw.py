@@ -19,7 +19,7 @@ from rcddk.scene import TriangleSet, face_normals
 from . import args, arrays, assembly, typed
 from .constants import (RC_BYTE, RC_COLOR_ARRAY, RC_ELEMENT_ARRAY_BUFFER, RC_INT,
                         RC_MATRIX_INDEX_ARRAY_OES, RC_NORMAL_ARRAY, RC_SHORT,
-                        RC_TEXTURE_COORD_ARRAY, RC_UNSIGNED_BYTE, RC_UNSIGNED_INT,
+                        RC_TEXTURE_COORD_ARRAY, RC_TRIANGLES, RC_UNSIGNED_BYTE, RC_UNSIGNED_INT,
                         RC_UNSIGNED_SHORT, RC_VERTEX_ARRAY, RC_WEIGHT_ARRAY_OES)
 from .accepted import Enums
 from .entry import api
@@ -37,9 +37,12 @@ SKIN_ARRAYS = (RC_MATRIX_INDEX_ARRAY_OES, RC_WEIGHT_ARRAY_OES)
 
 
 def _homogeneous(v: np.ndarray) -> np.ndarray:
-    out = np.zeros((len(v), 4))
-    out[:, 3] = 1.0
-    out[:, :v.shape[1]] = v
+    """(U, 4) float64 rows (x, y, z, w) of the values ``v`` (U, k), z = 0 and w = 1 where k
+    leaves them out. Filled a column at a time: a (U, 3) float32 view of client memory
+    converted in one assignment ran a cast loop per row of three values, three times longer."""
+    out = np.empty((len(v), 4))
+    for j in range(4):
+        out[:, j] = v[:, j] if j < v.shape[1] else (1.0 if j == 3 else 0.0)
     return out
 
 
@@ -59,7 +62,7 @@ def _times_transposed(v: np.ndarray, m: np.ndarray) -> np.ndarray:
     mt = m.T
     edges = [*range(0, max(len(v) // BLAS_ROWS, 1) * BLAS_ROWS, BLAS_ROWS), len(v)]
     for s, e in zip(edges[:-1], edges[1:]):
-        out[s:e] = v[s:e] @ mt
+        np.matmul(v[s:e], mt, out=out[s:e])
     return out
 
 
@@ -67,10 +70,10 @@ def _over_w(h: np.ndarray, n: int) -> np.ndarray:
     """The first ``n`` columns of homogeneous rows ``h`` (U, 4) over their w where w is not 0,
     else as they are: positions (n = 3) and texture coordinates over q (n = 2). x / 1 is x,
     so rows whose w is 1 (every row of the usual draw: then no division at all) keep their
-    values."""
+    values, as a view of ``h``."""
     w = h[:, 3:4]
     if (w == 1).all():
-        return h[:, :n].copy()
+        return h[:, :n]
     return np.where(w != 0, h[:, :n] / np.where(w == 0, 1, w), h[:, :n])
 
 
@@ -175,25 +178,44 @@ def _not_finite(what: str):
                          f"or beyond float32's range of {args.F32_MAX:g}): nothing is drawn")
 
 
+def _corner_ids(mode: int, vertex_ids: np.ndarray | range) -> tuple[np.ndarray | range, np.ndarray | None]:
+    """The draw's distinct vertex ids, ascending, and each triangle corner's index among them
+    (T, 3). A range of RC_TRIANGLES (an rcDrawArrays) is its own: its first T * 3 ids, in
+    order, and None for the corners (the ids' order), with no table and no gather."""
+    if isinstance(vertex_ids, range) and mode == RC_TRIANGLES:
+        return vertex_ids[:len(vertex_ids) // 3 * 3], None
+    ids = np.asarray(vertex_ids, dtype=np.int64) if isinstance(vertex_ids, range) else vertex_ids
+    tri = assembly.triangles(mode, len(ids))
+    return _distinct(ids[tri]) if len(tri) else (ids[:0], tri)
+
+
 @np.errstate(invalid="ignore", over="ignore")  # non-finite results are checked, not warned of
-def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
+def triangles_for(ctx, mode: int, vertex_ids: np.ndarray | range) -> TriangleSet | None:
     """The world-space triangles of one draw; None when it draws nothing. No state changes.
+
+    ``vertex_ids``: the draw's vertex sequence, a range for rcDrawArrays.
 
     Positions, normals and texture coordinates that are not finite after their transforms
     are RC_INVALID_VALUE (one reduction each over the draw's distinct vertices), so no
-    non-finite value ever reaches the driver.
+    non-finite value ever reaches the driver. The transforms run in float64 on the distinct
+    vertices; their results are rounded to float32 (what the driver keeps) before they are
+    spread to the triangles' corners, and the float64 values are spread only for what is
+    computed from them per triangle (flat normals, tangent frames, LOD bases).
     """
     if not arrays_read(ctx):
         return None
     arr = ctx.arrays
-    tri = assembly.triangles(mode, len(vertex_ids))
-    if len(tri) == 0:
+    ids, inv = _corner_ids(mode, vertex_ids)
+    if len(ids) == 0:
         return None
-    used = vertex_ids[tri]
-    ids, inv = _distinct(used)
-    pos = _homogeneous(arrays.read(ctx, RC_VERTEX_ARRAY, ids))
+
+    def corners(a: np.ndarray) -> np.ndarray:
+        """Per-vertex rows (U, k) as (T, 3, k) rows of the triangles' corners."""
+        return a.reshape(-1, 3, a.shape[1]) if inv is None else a[inv]
+
+    pos = _homogeneous(arrays.read(ctx, RC_VERTEX_ARRAY, ids, keep_float32=True))
     nrm = arrays.read(ctx, RC_NORMAL_ARRAY, ids) if arr[RC_NORMAL_ARRAY].enabled else None
-    tc = _homogeneous(arrays.read(ctx, RC_TEXTURE_COORD_ARRAY, ids)) \
+    tc = _homogeneous(arrays.read(ctx, RC_TEXTURE_COORD_ARRAY, ids, keep_float32=True)) \
         if arr[RC_TEXTURE_COORD_ARRAY].enabled else None
     if arr[RC_COLOR_ARRAY].enabled:
         arrays.read(ctx, RC_COLOR_ARRAY, ids)  # checked like the others, unused for shading
@@ -209,9 +231,11 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
         world = _over_w(np.einsum("uij,uj->ui", skin[0], pos), 3)
         if nrm is not None:
             nrm = np.einsum("uij,uj->ui", skin[1], nrm)
-    if not args.finite(world):
+    world32 = args.float32_of(world)
+    if world32 is None:
         raise _not_finite("positions")
-    if nrm is not None and not args.finite(nrm):
+    nrm32 = None if nrm is None else args.float32_of(nrm)
+    if nrm is not None and nrm32 is None:
         raise _not_finite("normals")
     tm = ctx.matrices.texture
     if tc is None:
@@ -221,22 +245,25 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray) -> TriangleSet | None:
         uv = np.stack([s_, s_ * tm[1, 0] + tc[:, 1] * tm[1, 1]], axis=1)
     else:
         uv = _over_w(_times_transposed(tc, tm), 2)
-    if not args.finite(uv):
+    uv32 = args.float32_of(uv)
+    if uv32 is None:
         raise _not_finite("texture coordinates")
-    v = world[inv]
-    uvt = uv[inv]
+    v, uvt = corners(world32), corners(uv32)
     m = ctx.materials.cur
-    normals = None if nrm is None else nrm[inv]
-    if normals is None and ctx.compat.has("flat_normal_y"):  # the vendor's sign slip
-        flat = face_normals(v) * np.array([1.0, -1.0, 1.0], np.float32)
+    normals = None if nrm32 is None else corners(nrm32)
+    dtex = m.slots[DIFFUSE_SLOT].texture
+    textured = dtex is not None and dtex.has_image
+    flat_y = normals is None and ctx.compat.has("flat_normal_y")
+    v64, uv64 = (corners(world), corners(uv)) if flat_y or m.slots[NORMAL_SLOT].enabled or textured \
+        else (None, None)
+    if flat_y:  # the vendor's sign slip
+        flat = face_normals(v64) * np.array([1.0, -1.0, 1.0], np.float32)
         normals = np.repeat(flat[:, None, :], 3, axis=1)
     if m.slots[NORMAL_SLOT].enabled:
-        normals = _tangent_frame(v, uvt)
+        normals = _tangent_frame(v64, uv64)
         if not args.finite(normals):
             raise _not_finite("tangent frames")
-    dtex = m.slots[DIFFUSE_SLOT].texture
-    lod = _base_lod(v, uvt, dtex.size, ctx.camera.pixel_size) if dtex is not None and dtex.has_image \
-        else None
+    lod = _base_lod(v64, uv64, dtex.size, ctx.camera.pixel_size) if textured else None
     if lod is not None and not args.finite(lod):
         raise _not_finite("texture LOD bases")
     n = len(v)
@@ -262,7 +289,7 @@ def rcDrawArrays(ctx, mode, first, count) -> None:
         return
     for which in read:  # the counts against the arrays before anything is allocated
         arrays.check_extent(ctx, which, first, first + used - 1)
-    tris = triangles_for(ctx, mode, first + np.arange(used, dtype=np.int64))
+    tris = triangles_for(ctx, mode, range(first, first + used))
     if tris is not None:
         ctx.frame.add(tris)
 

@@ -6,6 +6,7 @@ import pytest
 from rcapi import *  # noqa: F401,F403
 from rcapi.assembly import triangles
 from rcapi.arrays import gather
+from rcapi.args import F32_MAX, finite, float32_of
 from rcapi.draw import BLAS_ROWS, DENSE_SPAN, _distinct, _over_w, _times_transposed
 from rcddk.scene import FLAG_TEXTURE_ONLY, FLAG_TRANSMITTANCE_SHADOW
 from .rcapi_state import no_error, snapshot
@@ -193,7 +194,8 @@ def test_perspective_divides_take_the_general_path_unless_every_w_is_1():
 
 
 @pytest.mark.parametrize("indices", [np.arange(4, 9), np.array([4, 5, 7, 8]), np.array([8, 7, 6, 5]),
-                                     np.array([2]), np.array([3, 3, 4])])
+                                     np.array([2]), np.array([3, 3, 4]), range(4, 9), range(2, 3),
+                                     range(1, 9, 3)], ids=repr)
 def test_gather_reads_each_vertex_at_its_stride(indices):
     """Rows of a strided interleaved buffer, as a run (a view) or any other index list,
     against each vertex's bytes decoded one by one."""
@@ -202,3 +204,19 @@ def test_gather_reads_each_vertex_at_its_stride(indices):
     got = gather(raw, offset, stride, 3, np.dtype("<f4"), indices)
     want = np.array([raw[offset + i * stride: offset + i * stride + 12].view("<f4") for i in indices])
     assert np.array_equal(got, want, equal_nan=True)
+
+
+@pytest.mark.parametrize("value", [1.5, -2.0, F32_MAX, -F32_MAX, F32_MAX * (1 + 2.0 ** -30),
+                                   -F32_MAX * (1 + 2.0 ** -30), F32_MAX * 1.01, np.inf, -np.inf,
+                                   np.nan, 1e300], ids=repr)
+def test_float32_of_fails_where_finite_fails(value):
+    """float32_of tests the rounded values: the values just past float32's maximum (which
+    round down to it) fail as finite() fails them; passing values are astype(float32)'s, from
+    a strided view too."""
+    h = np.random.default_rng(2).normal(size=(40, 4)) * 1e3
+    h[17, 1] = value
+    for a in (h, h[:, :3], h[:, 1]):
+        got = float32_of(a)
+        assert (got is None) == (not finite(a))
+        if got is not None:
+            assert got.flags.c_contiguous and np.array_equal(got, a.astype(np.float32))
