@@ -10,7 +10,8 @@ f16: the 16-bit transmittance format of the transmit records (values in [2^-15, 
 fixed: signed S15.16 (DESIGN.md section 5 fixes the vendor's unsigned reading).
 
 Every codec has a vectorised numpy form; the scalar forms are thin wrappers, so there is
-one implementation of each rule.
+one implementation of each rule. The f24 array codecs work in place on blocks of BLOCK
+values (a scene's records are a million of them).
 """
 from __future__ import annotations
 
@@ -26,26 +27,64 @@ F24_MAX = (1.0 + 0xFFFF / 65536.0) * 2.0 ** 64
 F24_ULP_REL = 2.0 ** -16
 
 
+BLOCK = 1 << 16
+"""Values the array codecs work on at a time: the temporaries of a block stay in the CPU's
+cache, where a whole scene's (a million values) would each be a fresh allocation to fault in."""
+
+
+def _by_blocks(a: np.ndarray, codec, dtype) -> np.ndarray:
+    """``codec(a)`` computed on blocks of about BLOCK values (whole rows of ``a``) into one
+    C-contiguous array of ``dtype``."""
+    if a.ndim == 0 or a.size <= BLOCK:
+        return codec(a)
+    out = np.empty(a.shape, dtype=dtype)
+    rows = max(1, BLOCK * len(a) // a.size)
+    for s in range(0, len(a), rows):
+        out[s:s + rows] = codec(a[s:s + rows])
+    return out
+
+
+def _f24_encode_block(x: np.ndarray) -> np.ndarray:
+    b = np.ascontiguousarray(x, dtype=np.float32).view(np.uint32)
+    # b >> 7 without the sign is the exponent above the top 16 bits of the fraction, so that
+    # subtracting 64 << 16 rebiases it (for the exponents kept: 65..191)
+    out = b >> np.uint32(7)
+    out &= np.uint32(0xFFFFFF)
+    flush = out < np.uint32(65 << 16)
+    saturate = out >= np.uint32(192 << 16)
+    out -= np.uint32(64 << 16)
+    out[saturate] = F24_MAX_MAG
+    sign = b >> np.uint32(8)
+    sign &= np.uint32(F24_SIGN)
+    out |= sign
+    out[flush] = 0
+    return out
+
+
 def f24_encode_array(x: np.ndarray) -> np.ndarray:
     """Encode values (any float dtype) to f24 words (uint32 array of the same shape)."""
-    b = np.ascontiguousarray(np.asarray(x, dtype=np.float32)).view(np.uint32)
-    e = (b >> 23) & 0xFF
-    sign = (b >> 31) << 23
-    normal = sign | ((e - 64) << 16) | ((b >> 7) & 0xFFFF)
-    out = np.where(e <= 64, np.uint32(0), normal)
-    out = np.where(e >= 192, sign | F24_MAX_MAG, out)
-    return out.astype(np.uint32)
+    return _by_blocks(np.asarray(x), _f24_encode_block, np.uint32)
+
+
+def _f24_decode_block(w: np.ndarray) -> np.ndarray:
+    # exponent and fraction move up together: ((e << 16 | m) + (64 << 16)) << 7 is
+    # (e + 64) << 23 | m << 7, and e + 64 <= 191 never reaches the sign bit
+    bits = w & np.uint32(F24_MAX_MAG)
+    bits += np.uint32(64 << 16)
+    bits <<= np.uint32(7)
+    sign = w & np.uint32(F24_SIGN)
+    sign <<= np.uint32(8)
+    bits |= sign
+    bits[bits == np.uint32(64 << 23)] = 0   # only the all-zero word gives exactly this
+    return bits.view(np.float32)
 
 
 def f24_decode_array(w: np.ndarray) -> np.ndarray:
     """Decode f24 words (low 24 bits of each element) to float32 values."""
-    w = np.asarray(w, dtype=np.uint32) & np.uint32(F24_MASK)
-    # exponent and fraction move up together: ((e << 16 | m) + (64 << 16)) << 7 is
-    # (e + 64) << 23 | m << 7, and e + 64 <= 191 never reaches the sign bit
-    bits = (w & np.uint32(F24_MAX_MAG)) + np.uint32(64 << 16)
-    bits <<= np.uint32(7)
-    bits |= (w & np.uint32(F24_SIGN)) << np.uint32(8)
-    return np.where(w == 0, np.uint32(0), bits).view(np.float32)
+    w = np.asarray(w, dtype=np.uint32)
+    if w.ndim == 0:     # decoded as an array of one (the block works in place)
+        return _f24_decode_block(w.reshape(1)).reshape(())
+    return _by_blocks(w, _f24_decode_block, np.float32)
 
 
 def f24_quantize_array(x: np.ndarray) -> np.ndarray:
