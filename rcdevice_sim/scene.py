@@ -160,12 +160,16 @@ class SceneArrays:
             # the records in leaf order (abi.G_LEAF_F): a leaf's triangles are contiguous
             # (list entries outside every leaf, such as the group entries, may name anything:
             # the kernels never read them)
+            # (each triangle's leaf record is built once, then the list's rows taken whole)
             src = np.where(self.lists < self.tri.shape[0], self.lists, 0)
-            leaf_f = np.zeros((self.lists.size, LEAF_COLS), dtype=dtype)
-            leaf_i = leaf_f.view(itype)
             if self.tri.shape[0]:
-                leaf_f[:, LEAF_COEF:LEAF_COEF + len(TRI_COEFFICIENTS)] = self.tri[src]
-                leaf_i[:, LEAF_AXIS] = self.tri_axis[src]
+                rec_f = np.empty((self.tri.shape[0], LEAF_COLS), dtype=dtype)
+                rec_f[:, LEAF_COEF:LEAF_COEF + len(TRI_COEFFICIENTS)] = self.tri
+                rec_f.view(itype)[:, LEAF_AXIS] = self.tri_axis
+                leaf_f = np.take(rec_f, src, axis=0)
+            else:
+                leaf_f = np.zeros((self.lists.size, LEAF_COLS), dtype=dtype)
+            leaf_i = leaf_f.view(itype)
             leaf_i[:, LEAF_PRIM] = self.lists
             t = G.tuple_of(GROUPS=f(self.groups), NODE_F=node_f, NODE_I=node_i,
                            LISTS=self.lists.astype(np.int32), TRI=f(tri), TRI_MAT=self.tri_mat,
@@ -205,10 +209,14 @@ class SceneDecoder:
         return False
 
     def _cached(self, name: str, addr: int, nbytes: int, decode):
+        """The value ``decode(bytes)`` of the region, decoded again only when its bytes changed.
+        ``decode`` gets the kept copy of the bytes, read-only: a value that is a view of it
+        cannot be written, and whatever it makes is its own."""
         if self._unchanged(name, addr, nbytes):
             return self._cache[name][2]
         raw = np.array(self.mem.read(addr, nbytes))
-        value = decode(raw.copy())
+        raw.flags.writeable = False
+        value = decode(raw)
         self._cache[name] = ((addr, nbytes, self.mem.generation_of(addr, nbytes)), raw, value)
         return value
 
@@ -287,23 +295,39 @@ _WALKED = ("node", "list", "primitive", "primitive_info")
 
 
 def _validate_used(used: np.ndarray, tris, info) -> np.ndarray:
-    """Checks on the primitives the trees reference; returns their material names."""
+    """Checks on the primitives the trees reference; returns their material names.
+
+    Every primitive decoded is referenced (the usual frame: ``used`` is 0..P-1) or a test
+    over all of them passes: then the arrays are tested whole, without gathering the used
+    rows; the first bad primitive is looked for among the used ones only when one fails."""
     coef_raw, axis, mat, _flags, ptype = tris[4], tris[1], tris[2], tris[3], tris[5]
-    bad = used[ptype[used] != PRIM_TYPE_TRIANGLE]
-    if bad.size:
-        raise MalformedImage(ERR_PRIMITIVE, int(bad[0]), "a leaf references a primitive that is not a triangle")
-    bad = used[axis[used] > 2]
-    if bad.size:
-        raise MalformedImage(ERR_PRIMITIVE, int(bad[0]), "triangle with projection axis 3")
-    bad = used[mat[used] >= MATERIAL_COUNT]
-    if bad.size:
-        raise MalformedImage(ERR_PRIMITIVE, int(bad[0]), f"material name {int(mat[bad[0]])} above 511")
+    whole = used.size == mat.size
+
+    def first_bad(bad_of) -> int | None:
+        """The first used primitive ``bad_of(rows)`` marks (rows: the arrays' row selection)."""
+        if not bad_of(slice(None)).any():
+            return None
+        bad = used[bad_of(slice(None) if whole else used)]
+        return int(bad[0]) if bad.size else None
+
+    def saturated(raw):
+        return lambda rows: ((raw[rows] & F24_MAX_MAG) == F24_MAX_MAG).any(axis=1)
+
+    p = first_bad(lambda rows: ptype[rows] != PRIM_TYPE_TRIANGLE)
+    if p is not None:
+        raise MalformedImage(ERR_PRIMITIVE, p, "a leaf references a primitive that is not a triangle")
+    p = first_bad(lambda rows: axis[rows] > 2)
+    if p is not None:
+        raise MalformedImage(ERR_PRIMITIVE, p, "triangle with projection axis 3")
+    p = first_bad(lambda rows: mat[rows] >= MATERIAL_COUNT)
+    if p is not None:
+        raise MalformedImage(ERR_PRIMITIVE, p, f"material name {int(mat[p])} above 511")
     for raw in (coef_raw, info[3]):
-        sat = (raw[used] & F24_MAX_MAG) == F24_MAX_MAG
-        if sat.any():
-            p = int(used[np.flatnonzero(sat.any(axis=1))[0]])
+        p = first_bad(saturated(raw))
+        if p is not None:
             raise MalformedImage(ERR_SATURATED, p, "saturated f24 value in a primitive record")
-    return np.unique(mat[used]).astype(np.int64)
+    names = mat if whole else mat[used]
+    return np.flatnonzero(np.bincount(names, minlength=MATERIAL_COUNT)).astype(np.int64)
 
 
 def _decode_nodes(b: np.ndarray):
@@ -325,9 +349,8 @@ def _decode_triangles(b: np.ndarray):
 def _decode_info(b: np.ndarray):
     w = b.view(np.uint32)
     raw = PRIMITIVE_INFO.raw_run(w, INFO_VALUES)
-    vals = f24_decode_array(raw)
-    return (np.ascontiguousarray(vals[:, :9]), np.ascontiguousarray(vals[:, 9:15]),
-            np.ascontiguousarray(vals[:, 15]), raw)
+    # decoded a column group at a time: each comes out contiguous, with no copy after
+    return f24_decode_array(raw[:, :9]), f24_decode_array(raw[:, 9:15]), f24_decode_array(raw[:, 15]), raw
 
 
 def _decode_transmit(b: np.ndarray) -> np.ndarray:
