@@ -132,6 +132,25 @@ def f24_stream(values: np.ndarray) -> np.ndarray:
     return out.reshape(n, 3 * groups)[:, :-(-3 * k // 4)]
 
 
+def run_packer(record: Record, names: tuple[str, ...]):
+    """``pack_run`` for ``record`` and the fields ``names``, their run checked once: a
+    function of (values, **others), for the chunks of one encoder."""
+    start, kind = field_run(record, names)
+
+    def pack(values: np.ndarray, **others) -> np.ndarray:
+        n, k = values.shape
+        if k != len(names):
+            raise ValueError(f"{record.name}: {k} value columns for {len(names)} fields")
+        out = record.pack(n, **others)
+        if kind == F24:
+            run = f24_stream(values)
+        else:
+            run = np.ascontiguousarray(values, dtype=np.float32).view(np.uint32)
+        out[:, start:start + run.shape[1]] |= run
+        return out
+    return pack
+
+
 def pack_run(record: Record, names: tuple[str, ...], values: np.ndarray, **others) -> np.ndarray:
     """(N, dwords) uint32 records: the fields ``names`` from the columns of ``values`` (N, k)
     floats, the other fields through ``record.pack(**others)``.
@@ -139,25 +158,16 @@ def pack_run(record: Record, names: tuple[str, ...], values: np.ndarray, **other
     A run of equal fields is encoded in one call and laid into whole DWORDs, in place of one
     shift-and-or per field over every record.
     """
-    n, k = values.shape
-    if k != len(names):
-        raise ValueError(f"{record.name}: {k} value columns for {len(names)} fields")
-    start, kind = field_run(record, names)
-    out = record.pack(n, **others)
-    if kind == F24:
-        run = f24_stream(values)
-    else:
-        run = np.ascontiguousarray(values, dtype=np.float32).view(np.uint32)
-    out[:, start:start + run.shape[1]] |= run
-    return out
+    return run_packer(record, names)(values, **others)
 
 
 def triangle_records(tris: TriangleSet, record=TRIANGLE) -> np.ndarray:
     """(N, 8) uint32 triangle records (``record=TRIANGLE_F32``: (N, 10), the f32 format)."""
+    pack = run_packer(record, TRI_COEFFICIENTS)
+
     def encode(rows: slice) -> np.ndarray:
         coef, k = wald_coefficients(tris.vertices[rows])
-        return pack_run(record, TRI_COEFFICIENTS, coef.astype(np.float32), axis=k,
-                        **_flag_values(tris, rows))
+        return pack(coef.astype(np.float32), axis=k, **_flag_values(tris, rows))
     return _by_chunks(len(tris), record, encode)
 
 
@@ -180,14 +190,15 @@ def _info_values(tris: TriangleSet, rows: slice) -> np.ndarray:
 
 def primitive_info_records(tris: TriangleSet) -> np.ndarray:
     """(N, 16) uint32 primitive info records."""
-    return _by_chunks(len(tris), PRIMITIVE_INFO, lambda rows: pack_run(
-        PRIMITIVE_INFO, INFO_VALUES, _info_values(tris, rows), **_flag_values(tris, rows)))
+    pack = run_packer(PRIMITIVE_INFO, INFO_VALUES)
+    return _by_chunks(len(tris), PRIMITIVE_INFO,
+                      lambda rows: pack(_info_values(tris, rows), **_flag_values(tris, rows)))
 
 
 def primitive_info_records_f32(tris: TriangleSet) -> np.ndarray:
     """(N, 16) uint32 primitive_info_f32 records (normals, uv, LOD base as float32)."""
-    return _by_chunks(len(tris), PRIMITIVE_INFO_F32, lambda rows: pack_run(
-        PRIMITIVE_INFO_F32, INFO_VALUES, _info_values(tris, rows)))
+    pack = run_packer(PRIMITIVE_INFO_F32, INFO_VALUES)
+    return _by_chunks(len(tris), PRIMITIVE_INFO_F32, lambda rows: pack(_info_values(tris, rows)))
 
 
 def group_records_f32(lo: np.ndarray, hi: np.ndarray, roots: np.ndarray) -> np.ndarray:
