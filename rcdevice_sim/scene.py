@@ -297,9 +297,10 @@ _WALKED = ("node", "list", "primitive", "primitive_info")
 def _validate_used(used: np.ndarray, tris, info) -> np.ndarray:
     """Checks on the primitives the trees reference; returns their material names.
 
-    Every primitive decoded is referenced (the usual frame: ``used`` is 0..P-1) or a test
-    over all of them passes: then the arrays are tested whole, without gathering the used
-    rows; the first bad primitive is looked for among the used ones only when one fails."""
+    The arrays are tested whole first, without gathering the used rows (the usual frame
+    references every primitive decoded: ``used`` is 0..P-1; the saturation test is one
+    reduction, the largest magnitude of any field); the first bad primitive is looked for
+    among the used ones only when a test fails."""
     coef_raw, axis, mat, _flags, ptype = tris[4], tris[1], tris[2], tris[3], tris[5]
     whole = used.size == mat.size
 
@@ -309,9 +310,6 @@ def _validate_used(used: np.ndarray, tris, info) -> np.ndarray:
             return None
         bad = used[bad_of(slice(None) if whole else used)]
         return int(bad[0]) if bad.size else None
-
-    def saturated(raw):
-        return lambda rows: ((raw[rows] & F24_MAX_MAG) == F24_MAX_MAG).any(axis=1)
 
     p = first_bad(lambda rows: ptype[rows] != PRIM_TYPE_TRIANGLE)
     if p is not None:
@@ -323,8 +321,13 @@ def _validate_used(used: np.ndarray, tris, info) -> np.ndarray:
     if p is not None:
         raise MalformedImage(ERR_PRIMITIVE, p, f"material name {int(mat[p])} above 511")
     for raw in (coef_raw, info[3]):
-        p = first_bad(saturated(raw))
-        if p is not None:
+        # no field of any record at the saturated magnitude (the largest there is) is no
+        # used one: one reduction, where a test of every row is a slow reduction per row
+        if raw.size == 0 or (raw & F24_MAX_MAG).max() < F24_MAX_MAG:
+            continue
+        sat = ((raw[used] & F24_MAX_MAG) == F24_MAX_MAG).any(axis=1)
+        if sat.any():
+            p = int(used[np.flatnonzero(sat)[0]])
             raise MalformedImage(ERR_SATURATED, p, "saturated f24 value in a primitive record")
     names = mat if whole else mat[used]
     return np.flatnonzero(np.bincount(names, minlength=MATERIAL_COUNT)).astype(np.int64)
