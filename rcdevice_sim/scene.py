@@ -295,7 +295,8 @@ _WALKED = ("node", "list", "primitive", "primitive_info")
 
 
 def _validate_used(used: np.ndarray, tris, info) -> np.ndarray:
-    """Checks on the primitives the trees reference; returns their material names.
+    """Checks on the primitives the trees reference (``used``: their numbers, ascending and
+    distinct); returns their material names.
 
     The arrays are tested whole first, without gathering the used rows (the usual frame
     references every primitive decoded: ``used`` is 0..P-1; the saturation test is one
