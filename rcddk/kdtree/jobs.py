@@ -17,7 +17,10 @@ from rchal.spec.records import AXIS_LEAF
 
 from .cost import MAX_LEAF, MAX_TDN
 from .exact import choose_exact, classify_exact, gather_bounds, leaf_triangles, sort_events, split_events
-from .stack import INDEX, grow, new_nodes, new_stack, no_progress, open_node, push_children, trim_nodes
+from .stack import (
+    INDEX, grow, has_room, make_room, new_nodes, new_stack, no_progress, open_node, push_children,
+    trim_nodes,
+)
 
 THREADS = max(1, min(4, os.cpu_count() or 1))
 """Threads for the exact subtrees (numba nogil); the result does not depend on it."""
@@ -33,8 +36,12 @@ def exact_jobs(lo, hi, job_ids, job_off, job_n, job_box, j0, j1):
     filtered in order from the parent's lists. Index fields are job-local (right child =
     local node index, leaf = local list index). Returns the nodes of all jobs concatenated,
     the lists, per-job node and list counts, and the number of guard leaves.
+    The inner loop builds nodes while every array has room for the next node's worst case
+    (one node, two stack rows, n + 1 list entries, 18n + 1 events from its offset: its
+    children's lists hold at most 2n events each); the outer loop grows them, so the inner
+    loop reassigns no array (numba would count references to it on every node, see stack).
     """
-    nodes = new_nodes()
+    axis, split, ints, boxes = new_nodes()
     lists = np.empty(64, np.int32)
     jn_nodes = np.zeros(j1 - j0, np.int64)
     jn_lists = np.zeros(j1 - j0, np.int64)
@@ -60,40 +67,52 @@ def exact_jobs(lo, hi, job_ids, job_off, job_n, job_box, j0, j1):
         eseg = grow(eseg, 6 * n0)
         gather_bounds(lo, hi, ids0, n0, pos, flag, ok, key)
         sort_events(key, flag, n0, eseg, 0)
-        stack = new_stack(n0, job_box[j])
+        s_int, s_box = new_stack(n0, job_box[j])
         sp = 1
+        need_list = 0
+        need_ev = 0
         while sp > 0:
-            sp -= 1
-            cur = n_nodes
-            off, n, depth, nodes = open_node(stack, sp, nodes, cur, node_base, box)
-            axis, split, ints, _ = nodes
-            n_nodes += 1
-            a = -1
-            if n > MAX_LEAF:
-                a, p, f, ts, is_end, snl, snr, c = choose_exact(pos, flag, ok, eseg, off, n, box,
-                                                                axis_cost, axis_pos)
-            if a >= 0:
-                nl, nr = classify_exact(pos, flag, a, eseg, off + 2 * a * n, n, p, f, ts, is_end,
-                                        snl, snr, side)
-                if no_progress(box, a, p, n, nl, nr):
-                    a = -1
-                    guard += 1
-            if a < 0:
-                lists = grow(lists, n_list + n + 1)
-                leaf_triangles(eseg, off, n, ids0, lists, n_list)
-                axis[cur] = AXIS_LEAF
-                ints[cur, INDEX] = n_list - list_base
-                n_list += n
-                continue
-            axis[cur] = a
-            split[cur] = p
-            top = off + 6 * n
-            eseg = grow(eseg, top + 6 * (nl + nr) + 1)
-            split_events(eseg, off, n, top, nl, nr, side)
-            stack, sp = push_children(stack, sp, cur, depth, box, a, p, top, nr, top + 6 * nr, nl)
+            while sp > 0:
+                n = s_int[sp - 1, 1]
+                need_list = n_list + n + 1
+                need_ev = s_int[sp - 1, 0] + 18 * n + 1
+                if not (has_room(axis, s_int, n_nodes, sp) and need_list <= lists.shape[0]
+                        and need_ev <= eseg.shape[0]):
+                    break
+                sp -= 1
+                cur = n_nodes
+                off, n, depth = open_node(s_int, s_box, sp, split, ints, boxes, cur, node_base, box)
+                n_nodes += 1
+                a = -1
+                if n > MAX_LEAF:
+                    a, p, f, ts, is_end, snl, snr, c = choose_exact(pos, flag, ok, eseg, off, n, box,
+                                                                    axis_cost, axis_pos)
+                if a >= 0:
+                    nl, nr = classify_exact(pos, flag, a, eseg, off + 2 * a * n, n, p, f, ts, is_end,
+                                            snl, snr, side)
+                    if no_progress(box, a, p, n, nl, nr):
+                        a = -1
+                        guard += 1
+                if a < 0:
+                    leaf_triangles(eseg, off, n, ids0, lists, n_list)
+                    axis[cur] = AXIS_LEAF
+                    ints[cur, INDEX] = n_list - list_base
+                    n_list += n
+                    continue
+                axis[cur] = a
+                split[cur] = p
+                top = off + 6 * n
+                split_events(eseg, off, n, top, nl, nr, side)
+                sp = push_children(s_int, s_box, sp, cur, depth, box, a, p, top, nr, top + 6 * nr, nl)
+            if sp > 0:
+                axis, split, ints, boxes, s_int, s_box = make_room(axis, split, ints, boxes, s_int,
+                                                                   s_box, n_nodes, sp)
+                lists = grow(lists, need_list)
+                eseg = grow(eseg, need_ev)
         jn_nodes[j - j0] = n_nodes - node_base
         jn_lists[j - j0] = n_list - list_base
-    return trim_nodes(nodes, n_nodes), lists[:n_list].copy(), jn_nodes, jn_lists, guard
+    return (trim_nodes(axis, split, ints, boxes, n_nodes), lists[:n_list].copy(), jn_nodes,
+            jn_lists, guard)
 
 
 _EXECUTOR: ThreadPoolExecutor | None = None

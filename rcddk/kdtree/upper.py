@@ -13,7 +13,7 @@ from rchal.spec.records import AXIS_LEAF
 
 from .binned import N_PLANES, choose_binned, classify_binned
 from .cost import MAX_LEAF, MAX_TDN
-from .stack import INDEX, grow, new_nodes, new_stack, no_progress, open_node, push_children, trim_nodes
+from .stack import INDEX, grow, make_room, new_nodes, new_stack, no_progress, open_node, push_children, trim_nodes
 
 JOB = 255             # placeholder axis of an upper-tree node whose subtree is an exact job
 
@@ -27,10 +27,12 @@ def build_upper(lo, hi, root):
     (nodes, upper list, job ids, job offsets, job counts, job boxes, guard leaves); a
     job's triangle ids are ascending.
     Triangle-id segments live on a LIFO buffer: a node's children are written above its
-    own segment, right child first, so the left child (popped next) is on top.
+    own segment, right child first, so the left child (popped next) is on top. The node
+    store and work stack get their room before each node (stack.make_room): the upper tree
+    has few nodes, so the per-node reference counting that costs exact_jobs does not matter.
     """
     n_tri = lo.shape[1]
-    nodes = new_nodes()
+    axis, split, ints, boxes = new_nodes()
     u_lists = np.empty(64, np.int32)
     job_ids = np.empty(max(16, n_tri + n_tri // 4), np.int32)
     job_off = np.empty(64, np.int64)
@@ -52,13 +54,13 @@ def build_upper(lo, hi, root):
     axis_pos = np.empty(3, np.float32)
     box = np.empty(6, np.float32)
 
-    stack = new_stack(n_tri, root)
+    s_int, s_box = new_stack(n_tri, root)
     sp = 1
     while sp > 0:
-        sp -= 1
         cur = n_nodes
-        off, n, depth, nodes = open_node(stack, sp, nodes, cur, 0, box)
-        axis, split, ints, _ = nodes
+        axis, split, ints, boxes, s_int, s_box = make_room(axis, split, ints, boxes, s_int, s_box, cur, sp)
+        sp -= 1
+        off, n, depth = open_node(s_int, s_box, sp, split, ints, boxes, cur, 0, box)
         n_nodes += 1
         if depth > 0 and n > MAX_LEAF and n <= MAX_TDN:
             # the exact sweep takes over this subtree (a job, built later)
@@ -97,6 +99,6 @@ def build_upper(lo, hi, root):
         axis[cur] = a
         split[cur] = qv
         top = off + n
-        stack, sp = push_children(stack, sp, cur, depth, box, a, qv, top, nr, top + nr, nl)
-    return (trim_nodes(nodes, n_nodes), u_lists[:n_list].copy(), job_ids[:n_job_ids].copy(),
+        sp = push_children(s_int, s_box, sp, cur, depth, box, a, qv, top, nr, top + nr, nl)
+    return (trim_nodes(axis, split, ints, boxes, n_nodes), u_lists[:n_list].copy(), job_ids[:n_job_ids].copy(),
             job_off[:n_jobs].copy(), job_n[:n_jobs].copy(), job_box[:n_jobs].copy(), guard)
