@@ -17,6 +17,8 @@ it pops). numba counts a reference, atomically, to an array on every pass of a l
 unpacks it from a tuple or reassigns it, and these were most of the per-node cost of the
 exact subtrees' bookkeeping; so jobs.exact_jobs grows its arrays in an outer loop and
 builds nodes in an inner loop that reassigns none (docs/performance.md, issue 16).
+make_room is inlined too: called, it was compiled once more for the literal first node
+and stack counts (1-3 s of cold compile).
 """
 from __future__ import annotations
 
@@ -69,7 +71,7 @@ def has_room(axis, s_int, cur, sp):
     return cur < axis.shape[0] and sp < s_int.shape[0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def make_room(axis, split, ints, box, s_int, s_box, cur, sp):
     """The node store and work stack (grown where needed) with the room of has_room."""
     return (grow(axis, cur + 1), grow(split, cur + 1), grow(ints, cur + 1), grow(box, cur + 1),
