@@ -105,7 +105,7 @@ def _skinned(ctx) -> bool:
                                                   or wa.size == 0)
 
 
-def _skin(ctx, ids: np.ndarray):
+def _skin(ctx, ids: np.ndarray | range):
     """Per-vertex blended palette matrices (U, 4, 4) and normal matrices, or None."""
     if not _skinned(ctx):
         return None
@@ -254,8 +254,11 @@ def triangles_for(ctx, mode: int, vertex_ids: np.ndarray | range) -> TriangleSet
     dtex = m.slots[DIFFUSE_SLOT].texture
     textured = dtex is not None and dtex.has_image
     flat_y = normals is None and ctx.compat.has("flat_normal_y")
-    v64, uv64 = (corners(world), corners(uv)) if flat_y or m.slots[NORMAL_SLOT].enabled or textured \
-        else (None, None)
+    # the float64 corners where something is computed from them per triangle (else the
+    # float32 ones stand in, unread)
+    per_triangle = flat_y or m.slots[NORMAL_SLOT].enabled or textured
+    v64 = corners(world) if per_triangle else v
+    uv64 = corners(uv) if per_triangle else uvt
     if flat_y:  # the vendor's sign slip
         flat = face_normals(v64) * np.array([1.0, -1.0, 1.0], np.float32)
         normals = np.repeat(flat[:, None, :], 3, axis=1)
