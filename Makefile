@@ -25,10 +25,15 @@ WARMUP_ALL := $(PY) -m rcdevice_sim warmup --precision f24x f24 f64
 
 .PHONY: demo test check soak warmup lint venv oracle-deps golden golden-streams clean
 
+# The installer is uv (PyPI's `uv`, the one package pip fetches into the venv): it resolves and
+# installs the project and its extras in about 4 s where pip took about 30 s, on every fresh
+# clone's `make demo` and `make test` (docs/performance.md).
+INSTALL := $(PY) -m uv pip install -q --python $(PY)
+
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[test,demo]'
+	$(PY) -m pip install -q uv
+	$(INSTALL) -e '.[test,demo]'
 	touch $(STAMP)
 
 venv: $(STAMP)
@@ -52,7 +57,7 @@ test: $(STAMP) $(ORACLE_STAMP)
 
 # ruff over the repository, mypy over the host-side packages (settings in pyproject.toml).
 $(LINT_STAMP): pyproject.toml | $(STAMP)
-	$(PY) -m pip install -q -e '.[lint]'
+	$(INSTALL) -e '.[lint]'
 	touch $(LINT_STAMP)
 
 lint: $(LINT_STAMP)
@@ -77,7 +82,7 @@ warmup: $(STAMP)
 SOAK_SECONDS ?= 200
 SOAK_PROGRAMS ?= 20000
 soak: $(STAMP)
-	$(PY) -m pip install -q -e '.[fuzz]'
+	$(INSTALL) -e '.[fuzz]'
 	$(PY) -m fuzz link --seconds $(SOAK_SECONDS)
 	$(PY) -m fuzz scene --seconds $(SOAK_SECONDS)
 	$(PY) -m fuzz stream --seconds $(SOAK_SECONDS)
