@@ -263,11 +263,8 @@ def run(specs: list[str], parallel: int = JOBS, show=None) -> int:
 def _schedule(specs: list[str], parallel: int, one) -> list[int]:
     """Run ``one(spec)`` for every spec on ``parallel`` threads, each once the spec it waits
     for (``after``) has ended (a failed one too: the later set then compiles whole). Of the
-    ready specs, one that another waits for goes first, then the other packages' warmups
-    (the kd-tree builder compiles about as long as a plain set), then the rest, each group
-    in the order of ``specs``: the texture sets, the shortest since they load their plain
-    set's kernels, end the run, where the kd-tree builder last left a core idle for 15 s
-    (every variant, ``make test``). Returns the codes in the order of ``specs``."""
+    ready specs, one that another waits for goes first, then the order of ``specs``.
+    Returns the codes in the order of ``specs``."""
     cond = threading.Condition()
     pending = list(specs)
     ended: set[str] = set()
@@ -276,8 +273,7 @@ def _schedule(specs: list[str], parallel: int, one) -> list[int]:
     def ready() -> str | None:
         waited_for = {after(s, specs) for s in pending}
         free = [s for s in pending if after(s, specs) in (None, *ended)]
-        return min(free, default=None, key=lambda s: (
-            0 if s in waited_for else 1 if not s.startswith("device:") else 2, specs.index(s)))
+        return next((s for s in free if s in waited_for), free[0] if free else None)
 
     def worker() -> None:
         while True:

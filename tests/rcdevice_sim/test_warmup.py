@@ -67,8 +67,7 @@ def test_a_texture_set_waits_for_its_plain_set():
 @pytest.mark.parametrize("fail", [None, "device:f24,notex"])
 def test_schedule_order_and_bound(fail):
     """Every spec runs once, at most 2 at a time, a texture set only after its plain set has
-    ended (also when that failed); plain sets others wait for go before the kd-tree builder,
-    and the kd-tree builder before the texture sets."""
+    ended (also when that failed); plain sets others wait for go before the kd-tree builder."""
     lock = threading.Lock()
     events, running, peak = [], set(), [0]
 
@@ -92,7 +91,6 @@ def test_schedule_order_and_bound(fail):
         if dep:
             assert events.index(("end", dep)) < events.index(("start", spec)), spec
     assert starts.index("kdtree") > max(starts.index(s) for s in ALL if s.endswith("notex"))
-    assert starts.index("kdtree") < min(starts.index(s) for s in ALL if s.endswith(",tex"))
 
 
 def test_a_mark_is_per_checkout(tmp_path):
