@@ -26,9 +26,16 @@ WARMUP_ALL := $(PY) -m rcdevice_sim warmup --precision f24x f24 f64
 .PHONY: demo test check soak warmup lint venv oracle-deps golden golden-streams clean
 
 # The installer is uv (PyPI's `uv`, the one package pip fetches into the venv): it resolves and
-# installs the project and its extras in about 4 s where pip took about 30 s, on every fresh
-# clone's `make demo` and `make test` (docs/performance.md).
-INSTALL := $(PY) -m uv pip install -q --python $(PY)
+# installs the project and its extras in about 15 s where pip took about 37 s, on every fresh
+# clone's `make demo` and `make test`; it compiles the installed modules' bytecode as pip
+# does (without it every process compiled numba and the rest again: imports 1.8 s, not 0.8).
+INSTALL := $(PY) -m uv pip install -q --compile-bytecode --python $(PY)
+# Python writes the bytecode of the project's modules and pytest that of its rewritten test
+# modules: with PYTHONDONTWRITEBYTECODE set (some machine images set it) every test worker
+# and every process a test starts compiled them again (a worker's collection 7.0 s of CPU, 2.5 s
+# with the bytecode kept);
+# `make check` 91 -> 58 s (docs/performance.md). __pycache__ is in .gitignore.
+unexport PYTHONDONTWRITEBYTECODE
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -100,3 +107,4 @@ golden-streams: $(STAMP)
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .hypothesis
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +
