@@ -77,28 +77,31 @@ class Record:
         """
         if n is None:
             n = max((np.size(v) for v in values.values()), default=1)
-        words = np.zeros((n, self.dwords), dtype=np.uint64)
+        # every field is at most 32 bits wide: built in uint32 words (a shift past bit 31
+        # drops the bits the next DWORD takes), with no 64-bit temporaries
+        words = np.zeros((n, self.dwords), dtype=np.uint32)
         merged = dict(self.constant)
         merged.update(values)
         for name, value in merged.items():
             f = self.field(name)
             v = np.broadcast_to(np.asarray(value), (n,))
             if f.kind == F24 and v.dtype.kind == "f":
-                raw = f24_encode_array(v).astype(np.uint64)
+                raw = f24_encode_array(v)
             elif f.kind == F32 and v.dtype.kind == "f":
-                raw = np.ascontiguousarray(v, dtype=np.float32).view(np.uint32).astype(np.uint64)
+                raw = np.ascontiguousarray(v, dtype=np.float32).view(np.uint32)
             else:
-                if v.dtype.kind == "f" or (v.dtype.kind == "i" and np.any(v < 0)):
+                if v.dtype.kind == "f" or (v.dtype.kind == "i" and v.size and v.min() < 0):
                     raise ValueError(f"{self.name}.{name}: unsigned integers expected, got {v.dtype}")
-                raw = v.astype(np.uint64)
-                if np.any(raw >> np.uint64(f.width)):
-                    bad = int(raw[(raw >> np.uint64(f.width)) != 0][0])
+                if v.size and int(v.max()) >> f.width:
+                    wide = v.astype(np.uint64)
+                    bad = int(wide[(wide >> np.uint64(f.width)) != 0][0])
                     raise ValueError(f"{self.name}.{name} = {bad}: does not fit in {f.width} bits")
+                raw = v.astype(np.uint32)
             word, shift = divmod(f.bit, 32)
-            words[:, word] |= (raw << np.uint64(shift)) & np.uint64(0xFFFFFFFF)
+            words[:, word] |= raw << np.uint32(shift)
             if shift + f.width > 32:
-                words[:, word + 1] |= raw >> np.uint64(32 - shift)
-        return words.astype(np.uint32)
+                words[:, word + 1] |= raw >> np.uint32(32 - shift)
+        return words
 
     def raw(self, words: np.ndarray, name: str) -> np.ndarray:
         """Raw bits of one field of every record in ``words`` ((N, dwords) or flat)."""
