@@ -78,9 +78,9 @@ def build_kdtree(vertices: np.ndarray, node_start: int = 0, list_start: int = 0,
     axis, split, index, count, boxes, lst, st, sah = assemble(
         upper, u_lists, job_nodes, e_lists, jn_nodes, jn_lists, root)
     leaf = axis == AXIS_LEAF
-    number = np.where(leaf, count.astype(np.uint32), f24_encode_array(split)).astype(np.uint32)
-    idx = np.where(leaf, index + int(list_start), index + int(node_start)).astype(np.uint32)
-    nodes = KD_NODE.pack(len(axis), number=number, index=idx, axis=axis.astype(np.uint32))
+    number = np.where(leaf, count.astype(np.uint32), f24_encode_array(split))
+    idx = np.where(leaf, index + int(list_start), index + int(node_start))
+    nodes = KD_NODE.pack(len(axis), number=number, index=idx, axis=axis)
     lists = (lst.astype(np.int64) + int(prim_start)).astype(np.uint32)
     leaves, empty, max_leaf, max_depth = (int(x) for x in st)
     nonempty = leaves - empty
