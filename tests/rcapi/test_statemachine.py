@@ -37,7 +37,7 @@ class ApiMachine(RuleBasedStateMachine):
         before = snapshot(self.ctx)
         result = getattr(self.ctx, name)(*args)
         err = self.ctx.rcGetError()
-        assert err == expect, f"{name}{args}: error {err:#x}, expected {expect:#x} ({self.ctx.errors.why})"
+        assert err == expect, f"{name}{args}: error {err:#x}, expected {expect:#x} ({self.ctx.errors.reason})"
         if err != RC_NO_ERROR:
             assert snapshot(self.ctx) == before, f"{name}{args} failed but changed the state"
         self.calls += 1
@@ -195,7 +195,27 @@ class ApiMachine(RuleBasedStateMachine):
                 last = first + used - 1
                 if last * a.effective_stride + a.size * itemsize > nbytes:
                     expect = RC_INVALID_VALUE
+                elif a.type == RC_FLOAT and not self._positions_finite(a, first, used):
+                    expect = RC_INVALID_VALUE
         self.call("rcDrawArrays", mode, first, count, expect=expect)
+
+    def _positions_finite(self, a, first, used) -> bool:
+        """The drawn vertices' world positions (the model's modelview, then x / w where w is
+        not 0) are finite in float32, read from the array's bytes vertex by vertex: a stride
+        that is not a multiple of 4 reads floats across value boundaries, and a tiny w from
+        such bytes divides a position past float32's range (RC_INVALID_VALUE)."""
+        raw = np.asarray(a.pointer).tobytes()
+        stride = a.effective_stride
+        p = np.zeros((used, 4))
+        p[:, 3] = 1.0
+        for k in range(used):
+            at = (first + k) * stride
+            p[k, :a.size] = np.frombuffer(raw[at:at + 4 * a.size], dtype="<f4")
+        with np.errstate(all="ignore"):
+            world = p @ self.stacks[RC_MODELVIEW][-1].T
+            w = world[:, 3:4]
+            xyz = np.where(w != 0, world[:, :3] / np.where(w == 0, 1, w), world[:, :3])
+        return bool(np.all(np.abs(xyz) <= np.finfo(np.float32).max))
 
     @rule()
     def finish(self):
