@@ -11,6 +11,7 @@ instead of truncated to f24. The driver sends them only to the device model.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -132,9 +133,15 @@ def f24_stream(values: np.ndarray) -> np.ndarray:
     return out.reshape(n, 3 * groups)[:, :-(-3 * k // 4)]
 
 
-def run_packer(record: Record, names: tuple[str, ...]):
-    """``pack_run`` for ``record`` and the fields ``names``, their run checked once: a
-    function of (values, **others), for the chunks of one encoder."""
+def run_packer(record: Record, names: tuple[str, ...]) -> Callable[..., np.ndarray]:
+    """The packer of ``record``'s fields ``names``, their run checked once (for the chunks of
+    one encoder): ``pack(values, **others)`` gives (N, dwords) uint32 records, the fields
+    ``names`` from the columns of ``values`` (N, k) floats, the other fields through
+    ``record.pack(**others)``.
+
+    A run of equal fields is encoded in one call and laid into whole DWORDs, in place of one
+    shift-and-or per field over every record.
+    """
     start, kind = field_run(record, names)
 
     def pack(values: np.ndarray, **others) -> np.ndarray:
@@ -149,16 +156,6 @@ def run_packer(record: Record, names: tuple[str, ...]):
         out[:, start:start + run.shape[1]] |= run
         return out
     return pack
-
-
-def pack_run(record: Record, names: tuple[str, ...], values: np.ndarray, **others) -> np.ndarray:
-    """(N, dwords) uint32 records: the fields ``names`` from the columns of ``values`` (N, k)
-    floats, the other fields through ``record.pack(**others)``.
-
-    A run of equal fields is encoded in one call and laid into whole DWORDs, in place of one
-    shift-and-or per field over every record.
-    """
-    return run_packer(record, names)(values, **others)
 
 
 def triangle_records(tris: TriangleSet, record=TRIANGLE) -> np.ndarray:

@@ -162,10 +162,10 @@ def test_box_rounding_examples():
     assert lw[2] == 0 and hw[2] == 0
 
 
-def test_pack_run_equals_the_spec_packer_field_by_field():
+def test_run_packer_equals_the_spec_packer_field_by_field():
     # the byte run of f24 (and f32) fields against Record.pack, one shift per field
     from rchal.spec.records import INFO_VALUES, PRIMITIVE_INFO_F32, TRI_COEFFICIENTS, TRIANGLE_F32
-    from rcddk.encode import pack_run
+    from rcddk.encode import run_packer
     rng = np.random.default_rng(5)
     n = 300
     for record, names in ((TRIANGLE, TRI_COEFFICIENTS), (TRIANGLE_F32, TRI_COEFFICIENTS),
@@ -178,10 +178,10 @@ def test_pack_run_equals_the_spec_packer_field_by_field():
             others = dict(mat_index=rng.integers(0, 512, n).astype(np.uint32),
                           texture_only=rng.integers(0, 2, n).astype(np.uint32))
         expect = record.pack(n, **{nm: vals[:, i] for i, nm in enumerate(names)}, **others)
-        assert np.array_equal(pack_run(record, names, vals, **others), expect), record.name
+        assert np.array_equal(run_packer(record, names)(vals, **others), expect), record.name
 
 
-def test_pack_run_refuses_fields_that_are_not_a_run():
+def test_run_packer_refuses_fields_that_are_not_a_run():
     import pytest
     from rcddk.encode import field_run
     with pytest.raises(ValueError, match="triangle: fields cd, bd are not a DWORD-aligned run"):
