@@ -17,7 +17,7 @@ worker's state through the scheduler (docs/cluster.md, ``bench/dask_calls.py``),
 worker runs a given actor's calls one at a time in its one actor thread, so the device sees
 the order the host wrote in. One board per worker: two actors on one worker would share that thread.
 
-A frame costs two round trips, not one per register block: register and memory writes are
+A frame costs one round trip, not one per register block: register and memory writes are
 kept in a write-behind buffer and sent in one call with the next read, or when the write
 that sets CONTROL.start arrives. That call is sent without waiting for its answer (the
 device renders inside it), so the driver can start every board before it waits for any;
@@ -26,10 +26,14 @@ reads after a frame (``ANSWER_BLOCKS``: CONTROL, OPTION, REPORT, SIMX, 344 bytes
 register read inside them with no write buffered since is answered from that copy: the
 model changes its registers only inside the calls that write them (it renders inside the
 write that starts the frame) and the worker runs one actor's calls one at a time, so the
-copy is what the device holds. So the HAL's wait for CONTROL.end (``wait_reg``), the error
-check and the counters cost nothing more than collecting the frame, and the framebuffer
-read is the second trip. A read sends back only the words or bytes asked for (a board's
-band of the framebuffer).
+copy is what the device holds. The answer to the call that starts a frame carries the
+framebuffer the frame wrote as well (``fb_stride`` x ``height`` words at
+``CONFIG.framebuffer_0``, HARDWARE.md 3: what a driver reads after every frame, and with
+several boards exactly a card's band), and a memory read inside it with no write since is
+answered from that copy the same way. So the HAL's wait for CONTROL.end (``wait_reg``), the
+error check, the counters and the band cost nothing more than collecting the frame (a
+second round trip cost a board 3 to 7 ms a frame on 2 vCPUs, docs/performance.md). Any
+other read sends back only the words or bytes asked for.
 
 Every call has a timeout (``?timeout=S``; a call that collects a frame adds the wait's own
 timeout). A worker that dies closes its connection, which fails a call in flight at once,
@@ -53,7 +57,7 @@ import numpy as np
 from ..link.host import WaitResult
 from ..options import Option, host_port
 from ..registry import Scheme
-from ..spec.registers import CONTROL, OPTION, REPORT, SIMX
+from ..spec.registers import CONFIG, CONTROL, OPTION, REPORT, SIMX
 from ..transport import DEFAULT_TIMEOUT, LinkTimeout, ProgressCallback, Transport, TransportError
 from .inproc import CLOCK_MHZ, DEVICE_OPTIONS, MEMORY_MIB, THREADS, load_device_factory
 
@@ -109,11 +113,12 @@ class DeviceActor:
 
         return {"pid": os.getpid(), "mem_size": int(self.device.mem_size())}
 
-    def apply(self, writes: Sequence[tuple[str, int, np.ndarray]],
-              read: tuple[str, int, int] | None) -> tuple[str, Any, np.ndarray | None]:
+    def apply(self, writes: Sequence[tuple[str, int, np.ndarray]], read: tuple[str, int, int] | None,
+              frame: bool = False) -> tuple[str, Any, np.ndarray | None, tuple[int, np.ndarray] | None]:
         """Apply ``writes`` (``("regs" | "mem", address, data)``), then answer ``read``
         (``("regs", address, words)`` or ``("mem", address, bytes)``) with a copy of just that,
-        and the words of ``ANSWER_BLOCKS`` as they are then."""
+        the words of ``ANSWER_BLOCKS`` as they are then and, when ``frame`` (the writes start
+        a frame), the framebuffer the frame wrote as (address, bytes)."""
         try:
             for kind, addr, data in writes:
                 if kind == "regs":
@@ -126,9 +131,19 @@ class DeviceActor:
                 value = (np.array(self.device.reg_read(addr, count), dtype=np.uint32) if kind == "regs"
                          else np.array(self.device.mem_read(addr, count), dtype=np.uint8))
             blocks = np.concatenate([self.device.reg_read(addr, n) for addr, n, _ in _ANSWER_SPANS])
-            return "ok", value, blocks.astype(np.uint32)
+            return "ok", value, blocks.astype(np.uint32), self._framebuffer() if frame else None
         except Exception as e:  # the device's own error, reported as such (not a lost worker)
-            return "error", f"{type(e).__name__}: {e}", None
+            return "error", f"{type(e).__name__}: {e}", None, None
+
+    def _framebuffer(self) -> tuple[int, np.ndarray] | None:
+        """(address, bytes) of the frame's framebuffer, fb_stride x height words at
+        CONFIG.framebuffer_0, or None where that lies outside the memory (the frame failed)."""
+        ctl = CONTROL.unpack(self.device.reg_read(CONTROL.offset(), CONTROL.dwords))
+        addr = int(self.device.reg_read(CONFIG.addr("framebuffer_0"), 1)[0])
+        nbytes = 4 * int(ctl["fb_stride"]) * int(ctl["height"])
+        if addr % 4 or addr + nbytes > self.device.mem_size():
+            return None
+        return addr, np.array(self.device.mem_read(addr, nbytes), dtype=np.uint8)
 
 
 # the host side --------------------------------------------------------------------------------
@@ -162,7 +177,8 @@ class DaskTransport(Transport):
     so that the boards of one URL are told apart wherever a transport is named.
 
     ``stats`` counts ``calls`` (round trips to the worker), ``writes`` (write calls buffered),
-    ``local_reads`` (register reads answered from the last answer's ``ANSWER_BLOCKS``),
+    ``local_reads`` (register reads answered from the last answer's ``ANSWER_BLOCKS``, and
+    memory reads from the framebuffer a frame's answer carried),
     ``bytes_out`` (write bytes sent) and ``bytes_in`` (bytes received: reads and blocks).
     """
 
@@ -179,6 +195,7 @@ class DaskTransport(Transport):
         self._buffered = 0
         self._in_flight: Any = None
         self._blocks: np.ndarray | None = None
+        self._frame_fb: tuple[int, np.ndarray] | None = None
         self._failed: TransportError | None = None
         self._closed = False
         self._lock = threading.Lock()  # one call at a time
@@ -262,6 +279,7 @@ class DaskTransport(Transport):
     def _queue(self, kind: str, addr: int, data: np.ndarray) -> None:
         self._check_usable()
         self._blocks = None
+        self._frame_fb = None
         self._writes.append((kind, addr, data))
         self._buffered += data.nbytes
         self.stats["writes"] += 1
@@ -271,8 +289,9 @@ class DaskTransport(Transport):
             return self._call(read, wait)
 
     def _send_frame(self) -> None:
-        """Send the buffer (ending with the CONTROL write that starts the frame) without waiting."""
-        self._in_flight = self._send(None, "starting a frame")
+        """Send the buffer (ending with the CONTROL write that starts the frame) without waiting;
+        its answer brings the frame's framebuffer."""
+        self._in_flight = self._send(None, "starting a frame", frame=True)
 
     def _call(self, read: tuple[str, int, int] | None, wait: float) -> Any:
         """Collect the frame in flight, then answer ``read`` from the last answer's blocks if it
@@ -281,21 +300,23 @@ class DaskTransport(Transport):
         if self._in_flight is not None:
             future, self._in_flight = self._in_flight, None
             self._answer(future, wait + self.timeout, "rendering a frame")
-        if read is not None and read[0] == "regs":
-            local = self._from_blocks(read[1], read[2])
+        if read is not None:
+            local = self._from_blocks(read[1], read[2]) if read[0] == "regs" else \
+                self._from_frame(read[1], read[2])
             if local is not None:
                 return local
         what = "sending writes" if read is None else f"reading {read[2]} {read[0]} at {read[1]:#x}"
         return self._answer(self._send(read, what), self.timeout, what)
 
-    def _send(self, read: tuple[str, int, int] | None, what: str) -> Any:
-        """Send the buffered writes and ``read`` in one actor call; its future."""
+    def _send(self, read: tuple[str, int, int] | None, what: str, frame: bool = False) -> Any:
+        """Send the buffered writes and ``read`` in one actor call (``frame``: the writes start
+        a frame, whose framebuffer the answer brings); its future."""
         writes, self._writes = self._writes, []
         self.stats["calls"] += 1
         self.stats["bytes_out"] += self._buffered
         self._buffered = 0
         try:
-            return self._actor.apply(writes, read)
+            return self._actor.apply(writes, read, frame)
         except Exception as e:  # Dask already knows the worker is lost
             raise self._lost(e, what, self.timeout) from e
 
@@ -305,7 +326,7 @@ class DaskTransport(Transport):
         deadline = time.monotonic() + timeout
         while True:
             try:
-                status, value, blocks = future.result(
+                status, value, blocks, fb = future.result(
                     timeout=max(0.001, min(LIVENESS_POLL_S, deadline - time.monotonic())))
                 break
             except TimeoutError as e:
@@ -320,7 +341,10 @@ class DaskTransport(Transport):
             raise TransportError(f"{self.name}: the device failed {what}: {value}")
         if not self._writes:  # else the device no longer holds these words
             self._blocks = blocks
-        self.stats["bytes_in"] += blocks.nbytes + (0 if value is None else value.nbytes)
+            if fb is not None:
+                self._frame_fb = fb
+        self.stats["bytes_in"] += blocks.nbytes + (0 if value is None else value.nbytes) + \
+            (0 if fb is None else fb[1].nbytes)
         return value
 
     def _from_blocks(self, addr: int, count: int) -> np.ndarray | None:
@@ -332,6 +356,17 @@ class DaskTransport(Transport):
                 self.stats["local_reads"] += 1
                 first = at + (addr - base) // 4
                 return self._blocks[first:first + count].copy()
+        return None
+
+    def _from_frame(self, addr: int, nbytes: int) -> np.ndarray | None:
+        """``nbytes`` at ``addr`` from the framebuffer the last frame's answer carried, if they
+        lie in it."""
+        if self._frame_fb is None:
+            return None
+        base, data = self._frame_fb
+        if base <= addr and addr + nbytes <= base + data.size:
+            self.stats["local_reads"] += 1
+            return data[addr - base:addr - base + nbytes].copy()
         return None
 
     def _lost(self, e: Exception, what: str, timeout: float) -> TransportError:

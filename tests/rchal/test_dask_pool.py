@@ -1,9 +1,10 @@
 """``dask://``: the URL's forms and options, then device models on a LocalCluster's workers:
 loopback only, frames bit-identical with ``inproc://`` (one board, and two behind one
-driver), two round trips a frame whatever the number of writes, a band read that brings
-back only its bytes, writes in order, a scheduler named by address, a start that fails
-naming the worker, a stopped worker failing on the call timeout, and a worker killed in the
-middle of a session failing its frame within 2 s with an error that names it.
+driver), one round trip a frame whatever the number of writes (its answer brings the
+framebuffer the frame wrote), a read that brings back only its bytes, writes in order, a
+scheduler named by address, a start that fails naming the worker, a stopped worker failing
+on the call timeout, and a worker killed in the middle of a session failing its frame
+within 2 s with an error that names it.
 
 The cluster tests start worker processes (marked e2e) and share one LocalCluster of two
 workers per module (the killed-worker test starts its own); they skip when Dask's
@@ -176,7 +177,7 @@ def test_frames_equal_inproc_bit_for_bit(pool: list[DaskTransport]) -> None:
 
 
 @pytest.mark.e2e
-def test_a_frame_costs_two_round_trips(pool: list[DaskTransport]) -> None:
+def test_a_frame_costs_one_round_trip(pool: list[DaskTransport]) -> None:
     counting = Counting()
     drivers = [Driver(Hal(t), 48, 32) for t in (counting, pool[1])]
     for d in drivers:
@@ -190,23 +191,36 @@ def test_a_frame_costs_two_round_trips(pool: list[DaskTransport]) -> None:
             d.render(dynamic(f))
     per = {k: (v - before[0][k]) / frames for k, v in counting.counts.items()}
     calls = (pool[1].stats["calls"] - before[1]["calls"]) / frames
+    local = (pool[1].stats["local_reads"] - before[1]["local_reads"]) / frames
     transactions = per["write_regs"] + per["write_mem"] + per["read_regs"] + per["read_mem"]
-    # every register read of the driver's frame lies in the blocks an answer carries back, so the
-    # round trips are the frame's start and its framebuffer read, however many writes there are
+    # every register read of the driver's frame lies in the blocks an answer carries back and its
+    # framebuffer read in the framebuffer the frame's answer brings, so the one round trip is the
+    # frame's start, however many writes and reads there are
     assert all(_in_answer_blocks(a, n) for a, n in counting.reg_reads), counting.reg_reads
-    assert calls == per["starts"] + per["read_mem"] == 2
+    assert calls == per["starts"] == 1 and per["read_mem"] == 1
+    assert local == per["read_regs"] + per["read_mem"]
     assert transactions >= 10, per
     assert pool[1].stats["writes"] - before[1]["writes"] == frames * (per["write_regs"] + per["write_mem"])
 
 
 @pytest.mark.e2e
-def test_a_band_read_brings_back_only_its_bytes(pool: list[DaskTransport]) -> None:
+def test_a_frame_brings_its_framebuffer_and_a_read_only_its_bytes(pool: list[DaskTransport]) -> None:
     board = pool[0]
     d = Driver(Hal(board), 64, 48)
     setup_scene(d, rings=6)
     d.render()
     fb = int(d.hal.read_field(CONFIG, "framebuffer_0"))
+    before = board.stats["bytes_in"], board.stats["calls"]
+    d.render()
+    # the frame's one answer: its register blocks and its framebuffer, 64 x 48 words (the
+    # driver's read of it answered from that copy)
+    assert board.stats["bytes_in"] - before[0] == ANSWER_BYTES + 4 * 64 * 48
     whole = board.read_mem(fb, 4 * 64 * 48)
+    assert (board.stats["bytes_in"] - before[0], board.stats["calls"] - before[1]) == \
+        (ANSWER_BYTES + 4 * 64 * 48, 1)
+    # after a write the copy is no longer the device's: a read goes to the worker for its bytes only
+    scratch = board.mem_size() - 4096
+    board.write_mem(scratch, np.arange(16, dtype=np.uint8))
     start, rows = 16, 16
     before = board.stats["bytes_in"]
     band = board.read_mem(fb + 4 * 64 * start, 4 * 64 * rows)
