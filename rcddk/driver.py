@@ -29,7 +29,7 @@ import numpy as np
 
 from rchal.hal import Hal
 from rchal.provenance import labelled
-from rchal.spec.records import FRAMEBUFFER_PACKING, GROUP_BOX, MATERIAL_COUNT
+from rchal.spec.records import GROUP_BOX, MATERIAL_COUNT, framebuffer_rgb
 from rchal.spec.registers import AST, CONFIG, CONTROL, LIGHT, MATERIAL, OPTION, REPORT, VARIANTS
 
 from .boards import BLOCK_LINES, BoardFigures, BoardLost, BoardSet
@@ -365,11 +365,7 @@ class Driver:
 
     def _decode(self, raw: np.ndarray) -> np.ndarray:
         """Surface words (rows of the padded surface) to (height, width, 3) uint8, cropped."""
-        raw = raw[:self.height, :self.width]
-        mode = int(self.hal.read_field(OPTION, "rgba_mode"))
-        shifts = FRAMEBUFFER_PACKING[mode]
-        return np.stack([(raw >> np.uint32(shifts[c])) & np.uint32(0xFF) for c in range(3)],
-                        axis=-1).astype(np.uint8)
+        return framebuffer_rgb(raw[:self.height, :self.width], int(self.hal.read_field(OPTION, "rgba_mode")))
 
     def report(self) -> dict[str, int]:
         """REPORT and (on the model) SIMX counters of the last frame (with several boards the

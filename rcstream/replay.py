@@ -22,7 +22,7 @@ import numpy as np
 from rchal import open_transport
 from rchal.capture import format as fmt
 from rchal.capture.reader import StreamReader, Tx
-from rchal.spec.records import FRAMEBUFFER_PACKING
+from rchal.spec.records import framebuffer_rgb
 from rchal.spec.registers import CONTROL, OPTION, REPORT, SIMX, SIMX_COUNTERS, SIMX_ID, VARIANTS
 from rchal.transport import Transport
 from .decode import apply, frame_groups
@@ -240,9 +240,7 @@ class Replayer:
         h = s.field(CONTROL, "height")
         raw = np.ascontiguousarray(self.transport.read_mem(fb.base, fb.size)).view(np.uint32)
         raw = raw.reshape(h, stride)[:, :s.field(CONTROL, "width")]
-        shifts = FRAMEBUFFER_PACKING[s.field(OPTION, "rgba_mode")]
-        return np.stack([(raw >> np.uint32(shifts[c])) & np.uint32(0xFF) for c in range(3)],
-                        axis=-1).astype(np.uint8)
+        return framebuffer_rgb(raw, s.field(OPTION, "rgba_mode"))
 
 
 def _val(f) -> str:

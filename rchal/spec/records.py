@@ -13,6 +13,7 @@ f64); a real board only ever gets the f24 records.
 """
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass, field as dc_field
 from typing import Mapping
 
@@ -288,6 +289,21 @@ FRAMEBUFFER_PACKING = {
     3: (24, 16, 8, 0),   # RGBA
 }
 """OPTION.rgba_mode -> bit position of (R, G, B, A) in a framebuffer word (HARDWARE.md 7)."""
+
+
+def framebuffer_rgb(words: np.ndarray, rgba_mode: int) -> np.ndarray:
+    """Framebuffer words (h, w) uint32 to (h, w, 3) uint8 R, G, B by FRAMEBUFFER_PACKING.
+
+    Every channel is a whole byte of its word, so each is copied out of the words' bytes
+    (which byte holds bit 8 k depends on the host's byte order): an 800x480 frame in 0.4 ms,
+    against 4.7 ms shifting and masking each channel (docs/performance.md)."""
+    shifts = FRAMEBUFFER_PACKING[rgba_mode]
+    words = np.ascontiguousarray(words, dtype=np.uint32)
+    data = words.view(np.uint8).reshape(*words.shape, 4)
+    out = np.empty((*words.shape, 3), dtype=np.uint8)
+    for c in range(3):
+        out[..., c] = data[..., shifts[c] // 8 if sys.byteorder == "little" else 3 - shifts[c] // 8]
+    return out
 
 TEXEL_SHIFT = (24, 16, 8, 0)
 """Bit positions of R, G, B, A in a texel word (HARDWARE.md 6.2)."""

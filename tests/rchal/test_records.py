@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from rchal.spec.records import (GROUP_BOX, INFO_VALUES, KD_NODE, LIST_ENTRY, PRIMITIVE_INFO,
-                                TRANSMIT, TRI_COEFFICIENTS, TRIANGLE, mip_level_offset,
-                                texel_index)
+from rchal.spec.records import (FRAMEBUFFER_PACKING, GROUP_BOX, INFO_VALUES, KD_NODE, LIST_ENTRY,
+                                PRIMITIVE_INFO, TRANSMIT, TRI_COEFFICIENTS, TRIANGLE, framebuffer_rgb,
+                                mip_level_offset, texel_index)
 from rchal.spec.numformats import f24_quantize_array
 
 U = np.uint32
@@ -119,3 +119,16 @@ def test_raw_run_equals_field_by_field(record, names, n):
 def test_raw_run_refuses_fields_that_are_not_a_byte_run(names):
     with pytest.raises(ValueError, match="not a byte-aligned run"):
         TRIANGLE.raw_run(np.zeros((2, TRIANGLE.dwords), np.uint32), names)
+
+
+@pytest.mark.parametrize("mode", sorted(FRAMEBUFFER_PACKING))
+def test_framebuffer_rgb_reads_each_channel_at_its_bit_position(mode: int) -> None:
+    rng = np.random.default_rng(mode)
+    words = rng.integers(0, 1 << 32, size=(37, 53), dtype=np.uint64).astype(np.uint32)
+    shifts = FRAMEBUFFER_PACKING[mode]
+    for raw in (words, words[:30, :41]):  # whole, and cropped as the driver crops a padded surface
+        want = np.empty(raw.shape + (3,), np.uint8)
+        for c in range(3):  # the rule itself, word by word
+            want[..., c] = [[(int(w) >> shifts[c]) & 0xFF for w in row] for row in raw]
+        got = framebuffer_rgb(raw, mode)
+        assert got.dtype == np.uint8 and got.flags.c_contiguous and np.array_equal(got, want)
