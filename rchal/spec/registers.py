@@ -18,7 +18,7 @@ from typing import Iterable, Mapping
 
 import numpy as np
 
-from .numformats import f24_decode, f24_encode
+from .numformats import f24_decode, f24_decode_array, f24_encode_array
 
 RO, RW, W1C = "ro", "rw", "w1c"
 U, F24 = "u", "f24"
@@ -67,14 +67,18 @@ class Block:
     stride: int = 0
     doc: str = ""
     _by_name: dict = dc_field(default_factory=dict, compare=False, repr=False)
+    _reset: list = dc_field(default_factory=list, compare=False, repr=False)
+    """The reset DWORDs as ints (pack starts from them: a driver packs several blocks a frame)."""
 
     def __post_init__(self) -> None:
+        self._reset.extend([0] * self.dwords)
         for f in self.fields:
             if f.name in self._by_name:
                 raise ValueError(f"{self.name}: field {f.name} declared twice")
             if not 0 <= f.word < self.dwords or f.msb > 31 or f.offset % 4:
                 raise ValueError(f"{self.name}.{f.name}: outside the block's {self.dwords} DWORDs")
             self._by_name[f.name] = f
+            self._reset[f.word] |= (f.reset << f.lsb) & f.mask
 
     def offset(self, index: int = 0) -> int:
         """Byte offset of instance ``index`` of this block in register space."""
@@ -94,10 +98,7 @@ class Block:
         return self.offset(index) + self.field(name).offset
 
     def reset_words(self) -> np.ndarray:
-        words = np.zeros(self.dwords, dtype=np.uint32)
-        for f in self.fields:
-            words[f.word] |= np.uint32((f.reset << f.lsb) & f.mask)
-        return words
+        return np.array(self._reset, dtype=np.uint32)
 
     def access_masks(self) -> tuple[np.ndarray, np.ndarray]:
         """(writable mask, write-one-to-clear mask) per DWORD of one instance."""
@@ -111,25 +112,29 @@ class Block:
         return rw, w1c
 
     def pack(self, values: Mapping[str, float | int], base: np.ndarray | None = None) -> np.ndarray:
-        """DWORDs of one instance with ``values`` set (f24 fields take floats)."""
-        words = self.reset_words() if base is None else np.array(base, dtype=np.uint32)
-        for name, value in values.items():
-            f = self.field(name)
-            raw = f24_encode(float(value)) if f.kind == F24 else int(value)
+        """DWORDs of one instance with ``values`` set (f24 fields take floats, encoded in one
+        array call: a scalar encode per field was most of a frame's register packing)."""
+        words = list(self._reset) if base is None else np.asarray(base, dtype=np.uint32).tolist()
+        fields = [self.field(name) for name in values]
+        f24 = [float(v) for f, v in zip(fields, values.values()) if f.kind == F24]
+        coded = iter(f24_encode_array(np.array(f24, dtype=np.float64)).tolist() if f24 else ())
+        for f, value in zip(fields, values.values()):
+            raw = next(coded) if f.kind == F24 else int(value)
             if raw < 0 or raw >> f.width:
-                raise ValueError(f"{self.name}.{name} = {value}: does not fit in {f.width} bits")
-            words[f.word] = (int(words[f.word]) & ~f.mask) | (raw << f.lsb)
-        return words
+                raise ValueError(f"{self.name}.{f.name} = {value}: does not fit in {f.width} bits")
+            words[f.word] = (words[f.word] & ~f.mask) | (raw << f.lsb)
+        return np.array(words, dtype=np.uint32)
 
     def unpack(self, words: Iterable[int]) -> dict[str, float | int]:
         """Field values of one instance from its DWORDs (f24 fields as floats)."""
         w = np.asarray(list(words) if not isinstance(words, np.ndarray) else words, dtype=np.uint32)
         if w.size != self.dwords:
             raise ValueError(f"{self.name}: expected {self.dwords} DWORDs, got {w.size}")
-        out: dict[str, float | int] = {}
-        for f in self.fields:
-            out[f.name] = f.value(w[f.word])
-        return out
+        ints = w.tolist()
+        raws = [(ints[f.word] & f.mask) >> f.lsb for f in self.fields]
+        f24 = iter(f24_decode_array(np.array([r for f, r in zip(self.fields, raws) if f.kind == F24],
+                                             dtype=np.uint32)).tolist())
+        return {f.name: next(f24) if f.kind == F24 else r for f, r in zip(self.fields, raws)}
 
 
 def _f(name, offset, lsb=0, width=32, kind=U, access=RW, reset=0, doc=""):
