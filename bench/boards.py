@@ -15,10 +15,13 @@ Device lists (a table row each), against one in-process board of 1 thread:
 * any ``--device LABEL=URLS`` (a comma-separated list, e.g. a Dask pool's
   ``dask://local?workers=2&threads=1``), after those: the hook for other device lists.
 Columns: the median frame of the last frames (the split has settled by then), its speed-up
-over one board of 1 thread, the host's per-frame overhead (the frame less its longest card's
-CONTROL-to-readback time), the bytes written to the boards per frame (memory through the
-HAL, summed over the boards, plus register words with several boards), the bytes read back,
-and the blocks per card after rebalancing.
+over one board of 1 thread (the median of the rounds' ratios and their range, then the ratio
+of the two rows' fastest settled frames: on a shared machine each vCPU slows by up to a
+third for seconds at a time, independently, and the fastest frame is the one such a spell
+touched least, the reading timeit's documentation recommends), the host's per-frame
+overhead (the frame less its longest card's CONTROL-to-readback time), the bytes written to
+the boards per frame (memory through the HAL, summed over the boards, plus register words
+with several boards), the bytes read back, and the blocks per card after rebalancing.
 Then the unequal boards (clock_mhz 84 against 42, threads 2 against 1) on the sphere: each
 frame's split and time from the first split on.
 
@@ -27,8 +30,10 @@ frame's split and time from the first split on.
 Threads of a device: ``?threads=N`` (numba's per calling thread); ``threads`` or
 ``clock_mhz`` make a model report its measured frame time as tick_count (rcdevice_sim/
 boardclock.py), which the rebalance follows. The machine is shared: the load average is
-printed with each table; ratios within one run are what count, and ``--rounds`` repeats
-the device lists in rotated orders so that a ratio is the median of several.
+printed with each table, and with each round what a second thread gives a compute-bound
+numba loop at that moment (bench/cores.py); ratios within one run are what count, and
+``--rounds`` repeats the device lists in rotated orders so that a ratio is the median of
+several.
 """
 from __future__ import annotations
 
@@ -43,6 +48,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from bench.cores import scaling
 from bench.trace import H, W, sphere
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -196,6 +202,8 @@ def run_rows(scene: Callable[[str, int, Row], None], rows, frames: int, settle: 
     A returned row holds the settled frames of every round and each round's median."""
     out = {label: Row(label) for label, _ in rows}
     for k in range(rounds):
+        print(f"  round {k + 1}: a compute-bound numba loop gains {scaling():.2f}x from a second thread "
+              f"(bench/cores.py)", file=sys.stderr)
         for label, urls in rows[k % len(rows):] + rows[:k % len(rows)]:
             part = Row(label)
             servers = None
@@ -217,20 +225,21 @@ def load() -> str:
 
 
 def table(title: str, rows: list[Row]) -> str:
-    """The rows of run_rows: the median frame over every round's settled frames, and the
-    speed-up as the median (and range) of each round's ratio to the first row's."""
+    """The rows of run_rows: the median frame over every round's settled frames, the
+    speed-up as the median (and range) of each round's ratio to the first row's, and the ratio
+    of the first row's fastest settled frame to this row's."""
     ref = rows[0].rounds
     lines = [f"### {title} ({load()})", "",
-             "| devices | frame (ms) | speed-up | speed-up range | overhead (ms) | sent / frame | "
-             "read back / frame | blocks per card |",
-             "|---|---:|---:|---|---:|---:|---:|---|"]
+             "| devices | frame (ms) | speed-up | speed-up range | fastest frames | overhead (ms) | "
+             "sent / frame | read back / frame | blocks per card |",
+             "|---|---:|---:|---|---:|---:|---:|---:|---|"]
     for r in rows:
         frame = statistics.median(r.frame)
         ratios = [b / f for b, f in zip(ref, r.rounds)]
         spread = f"{min(ratios):.2f}-{max(ratios):.2f}x" if len(ratios) > 1 else "-"
         overhead = statistics.median(f - c for f, c in zip(r.frame, r.longest_card))
         lines.append(f"| {r.label} | {frame * 1e3:.0f} | {statistics.median(ratios):.2f}x | {spread} | "
-                     f"{overhead * 1e3:.1f} | "
+                     f"{min(rows[0].frame) / min(r.frame):.2f}x | {overhead * 1e3:.1f} | "
                      f"{_bytes(statistics.median(r.sent))} | {_bytes(statistics.median(r.read))} | "
                      f"{'/'.join(map(str, r.blocks[-1]))} |")
     return "\n".join(lines)
