@@ -16,12 +16,14 @@ Device lists (a table row each), against one in-process board of 1 thread:
   ``dask://local?workers=2&threads=1``), after those: the hook for other device lists.
 Columns: the median frame of the last frames (the split has settled by then), its speed-up
 over one board of 1 thread (the median of the rounds' ratios and their range, then the ratio
-of the two rows' fastest settled frames: on a shared machine each vCPU slows by up to a
-third for seconds at a time, independently, and the fastest frame is the one such a spell
-touched least, the reading timeit's documentation recommends), the host's per-frame
-overhead (the frame less its longest card's CONTROL-to-readback time), the bytes written to
-the boards per frame (memory through the HAL, summed over the boards, plus register words
-with several boards), the bytes read back, and the blocks per card after rebalancing.
+of the two rows' fastest settled frames: on this shared machine a frame's time moves by
+a third for seconds at a time (bench/cores.py --drift), and the fastest frame is the one
+such a spell touched least, the reading timeit's documentation recommends), the host's
+per-frame overhead (the frame less its longest card's CONTROL-to-readback time), the
+longest read of a band after its card's frame (the driver's ``times.readback``), the bytes
+written to the boards per frame (memory through the HAL, summed over the boards, plus
+register words with several boards), the bytes read back, and the blocks per card after
+rebalancing.
 Then the unequal boards (clock_mhz 84 against 42, threads 2 against 1) on the sphere: each
 frame's split and time from the first split on.
 
@@ -65,19 +67,20 @@ class Row:
     sent: list[int] = field(default_factory=list)
     read: list[int] = field(default_factory=list)
     blocks: list[list[int]] = field(default_factory=list)
+    band_read: list[float] = field(default_factory=list)
     rounds: list[float] = field(default_factory=list)
     """The median frame of each round (run_rows)."""
 
     def add_round(self, part: "Row") -> None:
         """Append one round's (settled) frames and its median frame."""
-        for name in ("frame", "longest_card", "sent", "read", "blocks"):
+        for name in ("frame", "longest_card", "sent", "read", "blocks", "band_read"):
             getattr(self, name).extend(getattr(part, name))
         self.rounds.append(statistics.median(part.frame))
 
     def settled(self, n: int) -> "Row":
         """The last ``n`` frames."""
         return Row(self.label, self.frame[-n:], self.longest_card[-n:], self.sent[-n:], self.read[-n:],
-                   self.blocks[-n:])
+                   self.blocks[-n:], self.band_read[-n:])
 
 
 class Meter:
@@ -105,6 +108,7 @@ class Meter:
             row.read.append(f.readback_bytes)
             row.longest_card.append(max(c.seconds for c in f.cards))
             row.blocks.append([c.blocks for c in f.cards])
+        row.band_read.append(d.times.readback)
         row.frame.append(seconds)
         self.mem = 0
 
@@ -231,8 +235,8 @@ def table(title: str, rows: list[Row]) -> str:
     ref = rows[0].rounds
     lines = [f"### {title} ({load()})", "",
              "| devices | frame (ms) | speed-up | speed-up range | fastest frames | overhead (ms) | "
-             "sent / frame | read back / frame | blocks per card |",
-             "|---|---:|---:|---|---:|---:|---:|---:|---|"]
+             "band read (ms) | sent / frame | read back / frame | blocks per card |",
+             "|---|---:|---:|---|---:|---:|---:|---:|---:|---|"]
     for r in rows:
         frame = statistics.median(r.frame)
         ratios = [b / f for b, f in zip(ref, r.rounds)]
@@ -240,6 +244,7 @@ def table(title: str, rows: list[Row]) -> str:
         overhead = statistics.median(f - c for f, c in zip(r.frame, r.longest_card))
         lines.append(f"| {r.label} | {frame * 1e3:.0f} | {statistics.median(ratios):.2f}x | {spread} | "
                      f"{min(rows[0].frame) / min(r.frame):.2f}x | {overhead * 1e3:.1f} | "
+                     f"{statistics.median(r.band_read) * 1e3:.1f} | "
                      f"{_bytes(statistics.median(r.sent))} | {_bytes(statistics.median(r.read))} | "
                      f"{'/'.join(map(str, r.blocks[-1]))} |")
     return "\n".join(lines)
