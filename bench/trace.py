@@ -1,7 +1,15 @@
 """Ray casting throughput of the device model against Embree, on the same rays, in one run.
 
-Scene: a UV sphere of about 100k triangles filling most of an 800x480 view, primary rays
-only, lighting off (the default light, shadows off, no secondary rays). Measured:
+Scenes: a UV sphere of about 100k triangles filling most of an 800x480 view, and two
+that a sphere is easy against (issue 16: the gain must not be one scene's): ``strips``,
+about 100k long thin triangles (strips 100 times longer than wide, in rows at 30 degrees
+across the view, the plane tilted away from the camera: a diagonal sliver's box is mostly
+empty and overlaps its neighbours', so a split cuts many of them), and
+``layers``, large depth complexity (40 parallel layers of small triangles, each covering a
+tenth of its plane at random, so that a ray crosses about ten layers' worth of leaves
+before its hit). Primary rays only, lighting off (the default light, shadows off, no
+secondary rays). Measured (the sphere; the other two scenes the device f24 and Embree
+rates and their ratio):
 * this device (inproc, the f24 and f64 variants): Mrays/s of a frame (the device's own
   time: register latch, scene cache check, kernel, counters; not the readback);
 * Embree (embreex, rtcIntersect per ray) on the very rays the device generates, in one
@@ -46,6 +54,43 @@ def sphere(n_target: int = 100_000) -> np.ndarray:
                            np.stack([a, d, c], 2).reshape(-1, 3, 3)])
     area = np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
     return tris[area > 1e-12].astype(np.float32)
+
+
+def strips(aspect: int = 100, length: float = 0.15) -> np.ndarray:
+    """Long thin triangles: a plane tiled with strips ``length`` long and ``aspect`` times
+    narrower (two triangles each), end to end in rows at 30 degrees across the view (rows
+    offset by half a strip, like bricks), the plane tilted 40 degrees away: about 100k."""
+    width = length / aspect
+    u = np.array([math.cos(math.radians(30)), math.sin(math.radians(30))])   # along a strip
+    v = np.array([-u[1], u[0]])                                                # across it
+    rows = int(3.6 / width)
+    per_row = int(4.4 / length)
+    r, k = np.meshgrid(np.arange(rows) - rows / 2, np.arange(per_row) - per_row / 2, indexing="ij")
+    start = ((k + 0.5 * (r % 2)) * length)[..., None] * u + (r * width)[..., None] * v
+    start = start.reshape(-1, 2)
+    q = np.stack([start, start + length * u, start + length * u + width * v, start + width * v], 1)
+    keep = (np.abs(q[..., 0]) < 2.2).all(1) & (np.abs(q[..., 1]) < 1.8).all(1)
+    q = q[keep]
+    tilt = math.radians(40)
+    pts = np.stack([q[..., 0], q[..., 1] * math.cos(tilt), -q[..., 1] * math.sin(tilt)], -1)
+    return np.concatenate([pts[:, [0, 1, 2]], pts[:, [0, 2, 3]]]).astype(np.float32)
+
+
+def layers(n_layers: int = 40, grid: int = 112, fill: float = 0.1, seed: int = 16) -> np.ndarray:
+    """Small square cells (two triangles each) on ``n_layers`` planes z = 1 .. -1, a fraction
+    ``fill`` of each plane's ``grid`` x ``grid`` cells kept at random: depth complexity."""
+    rng = np.random.default_rng(seed)
+    xs = np.linspace(-1.6, 1.6, grid + 1)
+    ys = np.linspace(-1.0, 1.0, grid + 1)
+    out = []
+    for z in np.linspace(1.0, -1.0, n_layers):
+        i, j = np.nonzero(rng.random((grid, grid)) < fill)
+        x0, x1, y0, y1 = xs[i], xs[i + 1], ys[j], ys[j + 1]
+        zz = np.full_like(x0, z)
+        a, b = np.stack([x0, y0, zz], -1), np.stack([x1, y0, zz], -1)
+        c, d = np.stack([x1, y1, zz], -1), np.stack([x0, y1, zz], -1)
+        out += [np.stack([a, b, c], 1), np.stack([a, c, d], 1)]
+    return np.concatenate(out).astype(np.float32)
 
 
 def make_driver(tris, precision="f24", lights=0):
@@ -204,6 +249,17 @@ def main(argv=None) -> None:
     rays_l = sum(rep[f"ray_count_{k}"] for k in range(6))
     rows.append(("device f24, 4 shadowed lights", f"{W * H / tl / 1e6:7.2f} Mpixels/s, "
                                                   f"{rays_l / tl / 1e6:.2f} Mrays/s (incl. shadow rays)"))
+    for name, scene in (("strips", strips), ("layers", layers)):
+        other = scene()
+        ds, _, _ = make_driver(other)
+        rate, t = device_rate(ds)
+        hits = (ds.read_framebuffer().reshape(-1, 3).max(axis=1) > 0).mean()
+        so, sdirs = primary_rays(ds)
+        _, e2, sids = embree_rates(other, so, sdirs, frames=3)
+        rows.append((f"{name}: device f24 / embree 2", f"{rate / e2:7.2f}  ({rate:.2f} / {e2:.2f} Mrays/s, "
+                                                       f"{t * 1e3:.1f} ms/frame, {len(other)} triangles, hit "
+                                                       f"fraction {hits:.3f} / {(sids >= 0).mean():.3f}; "
+                                                       f"target >= 0.8)"))
     if not args.quick:
         cold, warm = compile_times()
         for name, (setup, c24, c64) in (("cold cache", cold), ("cached", warm)):
