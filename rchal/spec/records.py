@@ -295,8 +295,8 @@ def framebuffer_rgb(words: np.ndarray, rgba_mode: int) -> np.ndarray:
     """Framebuffer words (h, w) uint32 to (h, w, 3) uint8 R, G, B by FRAMEBUFFER_PACKING.
 
     Every channel is a whole byte of its word, so each is copied out of the words' bytes
-    (which byte holds bit 8 k depends on the host's byte order): an 800x480 frame in 0.4 ms,
-    against 4.7 ms shifting and masking each channel (docs/performance.md)."""
+    (which byte holds bit 8 k depends on the host's byte order) rather than shifted and
+    masked word by word: a third of the time (docs/performance.md)."""
     shifts = FRAMEBUFFER_PACKING[rgba_mode]
     words = np.ascontiguousarray(words, dtype=np.uint32)
     data = words.view(np.uint8).reshape(*words.shape, 4)

@@ -31,9 +31,9 @@ framebuffer the frame wrote as well (``fb_stride`` x ``height`` words at
 ``CONFIG.framebuffer_0``, HARDWARE.md 3: what a driver reads after every frame, and with
 several boards exactly a card's band), and a memory read inside it with no write since is
 answered from that copy the same way. So the HAL's wait for CONTROL.end (``wait_reg``), the
-error check, the counters and the band cost nothing more than collecting the frame (a
-second round trip cost a board 3 to 7 ms a frame on 2 vCPUs, docs/performance.md). Any
-other read sends back only the words or bytes asked for.
+error check, the counters and the band cost nothing more than collecting the frame (the
+band's own round trip was a measurable part of a frame: docs/performance.md). Any other
+read sends back only the words or bytes asked for.
 
 Every call has a timeout (``?timeout=S``; a call that collects a frame adds the wait's own
 timeout). A worker that dies closes its connection, which fails a call in flight at once,
