@@ -16,7 +16,16 @@ of two triangles, is counted once). The factor follows ALGORITHMS 6.10 [inferred
 * else the occluder is opaque: tau = 0.
 Does not model: the emulator's "r = g = 0, b != 0 forces tau = 0" record quirk (5.6 [bug?]).
 Choices: the walk stops as soon as every channel of tau is 0 (the product cannot change, so
-the image is the same; only the counters differ from a full walk). Every operation goes
+the image is the same; only the counters differ from a full walk). A leaf's triangles are
+tested one by one in list order with wald_test's fixed-tolerance operations on the leaf-order
+records that closest_hit reads (traversal.leaf_test on abi.G_LEAF_F / G_LEAF_I): the record
+is next to the previous entry's instead of one load through the list and one through the
+primitive index away (transmittance alone: a quarter faster on the Cornell box, the hits and
+counts bit for bit the same). Testing a leaf's entries 8 at a time in a vectorised loop (a
+bit per entry, then the list-order pass for the chunks with a hit) was measured and is not
+used: from these rows LLVM gathers every column (slower than the scalar test), and even on
+transposed records it lost on the Cornell box (leaves of about 5 entries, most rejected on
+t by a branch the predictor learns) what it won on the sphere. Every operation goes
 through units/f24x (``fx``); ``top`` and ``tex`` switch the frame's units: ``top`` (0 or
 not): without a top level only group 0 is walked;
 ``tex`` (None or 1, compile-time like ``fx``): without the texture unit no occluder reads a
@@ -30,11 +39,11 @@ from .jit import helper, kernel
 
 from rchal.spec.registers import ERR_NONE, ERR_STACK, ERR_WATCHDOG
 from ..abi import C_NODES, C_RAY, C_TRIS, FLAG_TEXTURE_ALPHA_SHADOW, FLAG_TRANSMITTANCE_SHADOW, \
-    G_GROUPS, G_INFO_UV, G_LISTS, G_NODE_F, G_NODE_I, G_TRI, G_TRI_FLAGS, G_TRI_MAT, GB_ROOT, \
-    KIND_TEXTURE_SHADOW, M_TRANS, SH_MATERIALS, SH_TEX_DATA, SH_TEX_TABLE, SH_TRANSMIT, \
-    SLOT_DIFFUSE, TT_ENABLE
+    G_GROUPS, G_INFO_UV, G_LEAF_F, G_LEAF_I, G_NODE_F, G_NODE_I, G_TRI_FLAGS, G_TRI_MAT, GB_ROOT, \
+    KIND_TEXTURE_SHADOW, LEAF_PRIM, M_TRANS, SH_MATERIALS, SH_TEX_DATA, SH_TEX_TABLE, \
+    SH_TRANSMIT, SLOT_DIFFUSE, TT_ENABLE
 from .texture import bilinear
-from .traversal import ULP5, box_interval, node_step, wald_test
+from .traversal import ULP5, box_interval, leaf_test, node_step
 
 
 @helper
@@ -84,8 +93,8 @@ def transmittance(o, d, inv_d, tmin, length, exclude, geo, shade, color_shadow, 
 
     Returns a SIMX error code (0 none, 5 watchdog, 6 stack overflow).
     """
-    groups, node_f, node_i, lists, tri = geo[G_GROUPS], geo[G_NODE_F], geo[G_NODE_I], \
-        geo[G_LISTS], geo[G_TRI]
+    groups, node_f, node_i, leaf_f, leaf_i = geo[G_GROUPS], geo[G_NODE_F], geo[G_NODE_I], \
+        geo[G_LEAF_F], geo[G_LEAF_I]
     ft = tau.dtype.type
     tol = ft(ULP5)
     err = ERR_NONE
@@ -115,19 +124,19 @@ def transmittance(o, d, inv_d, tmin, length, exclude, geo, shade, color_shadow, 
                 if ovf:
                     err = ERR_STACK
                 continue
-            first = meta >> 3
+            first = np.uint64(meta >> 3)
             count = np.int64(node_f[node, 0])
             steps += count
             lo = t0 - tol * abs(t0)
             hi = t1 + ft(2.0) * tol * abs(t1)
-            for e in range(first, first + count):
-                p = np.int64(lists[e])
+            for e in range(first, first + np.uint64(count)):
+                p = np.int64(leaf_i[e, LEAF_PRIM])
                 if p == exclude:
                     continue
                 n_tris += 1
                 # the fixed tolerance only (traversal: error correction widens a neighbour's
                 # edge onto the point the shadow ray starts from)
-                t, b, gm, ok = wald_test(tri, p, o, d, max(tmin, lo), min(length, hi), fx, 0.0)
+                t, b, gm, ok = leaf_test(leaf_f, leaf_i, e, o, d, max(tmin, lo), min(length, hi), fx)
                 if not ok or not t < hi or t == last_t:
                     continue
                 last_t = t

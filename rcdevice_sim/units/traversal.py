@@ -38,7 +38,8 @@ in its loop, reads the triangle records in leaf order (``leaf``: the record of e
 entry copied at decode time, so that a leaf's triangles are contiguous, with the projection
 axis and the primitive index as integer bits in the last two columns), and takes the ray as
 one (3, 3) array (origin, direction, reciprocal) and a handful of arrays rather than the
-scene tuple: every array argument of a numba call is a dozen machine words to pass.
+scene tuple: every array argument of a numba call is a dozen machine words to pass. The
+shadow unit's walk reads the same leaf-order records through leaf_test.
 """
 from __future__ import annotations
 
@@ -110,6 +111,37 @@ def wald_test(tri, p, o, d, tlo, thi, fx=None, bary_err=BARY_ERR_F24):
         eb = min(max(eps, bary_err * (abs(r[0]) + abs(r[2] * hu) + abs(r[3] * hv))), cap)
         eg = min(max(eps, bary_err * (abs(r[1]) + abs(r[4] * hu) + abs(r[5] * hv))), cap)
         ok = beta >= -eb and gamma >= -eg and add(beta, gamma, fx) <= ft(1.0) + eb + eg
+    return t, beta, gamma, ok
+
+
+@helper
+def leaf_test(leaf_f, leaf_i, e, o, d, tlo, thi, fx=None):
+    """wald_test with the fixed tolerance only (bary_err = 0) on leaf-order entry ``e``.
+
+    The record is row ``e`` of ``leaf_f`` (abi.G_LEAF_F: the entry's copy of its triangle's
+    record, the projection axis as integer bits in ``leaf_i``), read where the walk already is
+    rather than through the list entry and the primitive's row; the operations are
+    wald_test's, so (t, beta, gamma, ok) are the same bit for bit.
+    """
+    ft = leaf_f.dtype.type
+    one_u = np.uint64(1)
+    k = np.uint64(leaf_i[e, LEAF_AXIS])
+    u = k + one_u if k < np.uint64(2) else np.uint64(0)
+    v = k + np.uint64(2) if k < one_u else k - one_u
+    nu = leaf_f[e, 7]
+    nv = leaf_f[e, 8]
+    den = add(add(d[k], mul(nu, d[u], fx), fx), mul(nv, d[v], fx), fx)
+    if den == 0:
+        return ft(0.0), ft(0.0), ft(0.0), False
+    t = div(sub(sub(leaf_f[e, 6], o[k], fx), add(mul(nu, o[u], fx), mul(nv, o[v], fx), fx), fx), den, fx)
+    if not (t >= tlo and t <= thi):
+        return t, ft(0.0), ft(0.0), False
+    hu = add(o[u], mul(t, d[u], fx), fx)
+    hv = add(o[v], mul(t, d[v], fx), fx)
+    beta = add(add(leaf_f[e, 0], mul(leaf_f[e, 2], hu, fx), fx), mul(leaf_f[e, 3], hv, fx), fx)
+    gamma = add(add(leaf_f[e, 1], mul(leaf_f[e, 4], hu, fx), fx), mul(leaf_f[e, 5], hv, fx), fx)
+    eps = ft(BARY_EPS)
+    ok = beta >= -eps and gamma >= -eps and add(beta, gamma, fx) <= ft(1.0) + eps
     return t, beta, gamma, ok
 
 
