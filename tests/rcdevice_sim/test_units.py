@@ -14,9 +14,9 @@ from rcddk.encode import camera_option_values, pixel_geometry, wald_coefficients
 from rcdevice_sim.units.raygen import primary_direction
 from rcdevice_sim.units.secondary import offset_origin, reflect, refract
 from rcdevice_sim.abi import (L_ATT_END, L_ATT_ON, L_ATT_START, L_ATT_W, L_COS_IN, L_COS_OUT,
-                              L_DIR, L_FALLOFF, L_TYPE, LIGHT_COLS, TYPE_SPOT)
+                              L_DIR, L_FALLOFF, L_TYPE, LEAF_AXIS, LEAF_COLS, LIGHT_COLS, TYPE_SPOT)
 from rcdevice_sim.units.shading import distance_attenuation, spot_factor
-from rcdevice_sim.units.traversal import wald_test
+from rcdevice_sim.units.traversal import leaf_test, wald_test
 
 from .devsim_helpers import camera
 
@@ -115,6 +115,36 @@ def test_wald_rejects_distances_outside_the_interval():
     assert wald_test(rec, 0, o, d, 0.0, 10.0)[3]
     assert not wald_test(rec, 0, o, d, 0.0, 0.5)[3]
     assert not wald_test(rec, 0, o, -d, 0.0, 10.0)[3]  # behind the origin: t = -1
+
+
+
+@pytest.mark.parametrize("dtype, itype", [(np.float32, np.int32), (np.float64, np.int64)])
+def test_leaf_test_is_wald_test_on_the_leaf_order_record(dtype, itype):
+    """The shadow walk's test on a leaf-order record (abi.G_LEAF_F) gives wald_test's fixed-
+    tolerance answer bit for bit (an equality check, not an independent expectation): rays
+    near the edges, so that both sides of every decision occur."""
+    n = 2000
+    tris = RNG.normal(size=(n, 3, 3))
+    coef, axis = wald_coefficients(tris)
+    rec = np.concatenate([coef, axis[:, None]], axis=1).astype(dtype)
+    leaf_f = np.zeros((n, LEAF_COLS), dtype=dtype)
+    leaf_f[:, :coef.shape[1]] = coef
+    leaf_i = leaf_f.view(itype)
+    leaf_i[:, LEAF_AXIS] = axis
+    accepted = 0
+    for i in range(n):
+        o = (RNG.normal(size=3) * 3).astype(dtype)
+        w = RNG.dirichlet((1, 1, 1)) * 1.02 - 0.0066
+        d = (w @ tris[i] - o).astype(dtype)
+        d /= np.linalg.norm(d)
+        tlo, thi = dtype(0.5), dtype(RNG.uniform(1.0, 8.0))
+        want = wald_test(rec, i, o, d, tlo, thi, None, 0.0)
+        got = leaf_test(leaf_f, leaf_i, np.uint64(i), o, d, tlo, thi, None)
+        assert got[3] == want[3], i
+        if want[3]:
+            accepted += 1
+            assert [np.asarray(x).tobytes() for x in got[:3]] == [np.asarray(x).tobytes() for x in want[:3]], i
+    assert 300 < accepted < n - 300
 
 
 # -- secondary rays (6.6) ---------------------------------------------------------------
