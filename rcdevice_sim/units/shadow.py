@@ -20,8 +20,8 @@ the image is the same; only the counters differ from a full walk). A leaf's tria
 tested one by one in list order with wald_test's fixed-tolerance operations on the leaf-order
 records that closest_hit reads (traversal.leaf_test on abi.G_LEAF_F / G_LEAF_I): the record
 is next to the previous entry's instead of one load through the list and one through the
-primitive index away (transmittance alone: a quarter faster on the Cornell box, the hits and
-counts bit for bit the same). Testing a leaf's entries 8 at a time in a vectorised loop (a
+primitive index away (faster, the hits and counts bit for bit the same: docs/performance.md).
+Testing a leaf's entries 8 at a time in a vectorised loop (a
 bit per entry, then the list-order pass for the chunks with a hit) was measured and is not
 used: from these rows LLVM gathers every column (slower than the scalar test), and even on
 transposed records it lost on the Cornell box (leaves of about 5 entries, most rejected on

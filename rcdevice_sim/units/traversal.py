@@ -39,7 +39,9 @@ entry copied at decode time, so that a leaf's triangles are contiguous, with the
 axis and the primitive index as integer bits in the last two columns), and takes the ray as
 one (3, 3) array (origin, direction, reciprocal) and a handful of arrays rather than the
 scene tuple: every array argument of a numba call is a dozen machine words to pass. The
-shadow unit's walk reads the same leaf-order records through leaf_test.
+shadow unit's walk reads the same leaf-order records through leaf_test. wald_test is the
+rule of 5.8 on a primitive's own record, as one function: the written-out copy in
+closest_hit and leaf_test are its operations, and the tests hold both to it.
 """
 from __future__ import annotations
 
