@@ -4,8 +4,9 @@
 state: the device kept in the worker process and reached by a task submitted to that worker
 (``client.submit(f, workers=[w])``), which goes through the scheduler. Both do the same
 work here, a register read of the device (the smallest call a frame makes), on a
-LocalCluster of one worker on 127.0.0.1; and an actor call carrying 1 MiB of writes (a
-frame's upload). Prints milliseconds per call and the ratio.
+LocalCluster of one worker on 127.0.0.1; an actor call carrying 1 MiB of writes (a frame's
+upload); and an actor call answering with an 800x480 framebuffer, 1.5 MB (what the call that
+starts a frame brings back). Prints milliseconds per call and the ratio.
 
     .venv/bin/python -m bench.dask_calls [--calls 200]
 """
@@ -58,6 +59,7 @@ def main() -> None:
         client.submit(_pin, workers=[worker], pure=False).result()
         read = ("regs", CONTROL.offset(), 1)
         upload = [("mem", 0, np.zeros(1 << 20, np.uint8))]
+        frame = ("mem", 0, 4 * 800 * 480)
         rows = [
             ("actor call (a register read)", _per_call(lambda: actor.apply([], read).result(), args.calls)),
             ("task on pinned state (the same read)",
@@ -65,6 +67,8 @@ def main() -> None:
                        args.calls)),
             ("actor call with 1 MiB of writes", _per_call(lambda: actor.apply(upload, read).result(),
                                                           max(1, args.calls // 10))),
+            ("actor call answering 1.5 MB (an 800x480 framebuffer)",
+             _per_call(lambda: actor.apply([], frame).result(), max(1, args.calls // 10))),
         ]
     load = os.getloadavg()[0]
     print(f"| call (1 worker, 127.0.0.1; load {load:.1f}) | ms per call | against the actor call |")
