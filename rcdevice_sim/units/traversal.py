@@ -85,30 +85,48 @@ def box_interval(o, inv_d, groups, g, tmin, tmax, fx=None):
 
 
 @helper
-def wald_test(tri, p, o, d, tlo, thi, fx=None, bary_err=BARY_ERR_F24):
-    """(t, beta, gamma, ok) of the Wald test on record row ``p`` of ``tri``.
+def _wald_fixed(rec, row, k, o, d, tlo, thi, fx=None):
+    """The Wald test (5.8) with the fixed tolerance on row ``row`` of ``rec`` (columns bd cd
+    bnu bnv cnu cnv nd nu nv), projection axis ``k``: (t, beta, gamma, ok, hu, hv, reached).
 
-    Record columns: bd cd bnu bnv cnu cnv nd nu nv, projection axis k. A hit distance
-    outside [tlo, thi] is rejected before the barycentrics are computed.
+    A hit distance outside [tlo, thi] is rejected before the barycentrics are computed;
+    ``reached`` says they were (t in the interval, a non-zero denominator), which the error
+    correction of wald_test needs, with the hit's projected coordinates hu, hv.
     """
-    ft = tri.dtype.type
-    r = tri[np.uint64(p)]
-    k = np.uint64(np.int64(r[TRI_AXIS]))
-    u = k + np.uint64(1) if k < np.uint64(2) else np.uint64(0)
-    v = k + np.uint64(2) if k < np.uint64(1) else k - np.uint64(1)
-    den = add(add(d[k], mul(r[7], d[u], fx), fx), mul(r[8], d[v], fx), fx)
+    ft = rec.dtype.type
+    zero = ft(0.0)
+    one_u = np.uint64(1)
+    u = k + one_u if k < np.uint64(2) else np.uint64(0)
+    v = k + np.uint64(2) if k < one_u else k - one_u
+    nu = rec[row, 7]
+    nv = rec[row, 8]
+    den = add(add(d[k], mul(nu, d[u], fx), fx), mul(nv, d[v], fx), fx)
     if den == 0:
-        return ft(0.0), ft(0.0), ft(0.0), False
-    t = div(sub(sub(r[6], o[k], fx), add(mul(r[7], o[u], fx), mul(r[8], o[v], fx), fx), fx), den, fx)
+        return zero, zero, zero, False, zero, zero, False
+    t = div(sub(sub(rec[row, 6], o[k], fx), add(mul(nu, o[u], fx), mul(nv, o[v], fx), fx), fx), den, fx)
     if not (t >= tlo and t <= thi):
-        return t, ft(0.0), ft(0.0), False
+        return t, zero, zero, False, zero, zero, False
     hu = add(o[u], mul(t, d[u], fx), fx)
     hv = add(o[v], mul(t, d[v], fx), fx)
-    beta = add(add(r[0], mul(r[2], hu, fx), fx), mul(r[3], hv, fx), fx)
-    gamma = add(add(r[1], mul(r[4], hu, fx), fx), mul(r[5], hv, fx), fx)
+    beta = add(add(rec[row, 0], mul(rec[row, 2], hu, fx), fx), mul(rec[row, 3], hv, fx), fx)
+    gamma = add(add(rec[row, 1], mul(rec[row, 4], hu, fx), fx), mul(rec[row, 5], hv, fx), fx)
     eps = ft(BARY_EPS)
     ok = beta >= -eps and gamma >= -eps and add(beta, gamma, fx) <= ft(1.0) + eps
-    if not ok and bary_err > 0:
+    return t, beta, gamma, ok, hu, hv, True
+
+
+@helper
+def wald_test(tri, p, o, d, tlo, thi, fx=None, bary_err=BARY_ERR_F24):
+    """(t, beta, gamma, ok) of the Wald test on record row ``p`` of ``tri`` (columns bd cd
+    bnu bnv cnu cnv nd nu nv, projection axis k), with the error correction of 5.7 when
+    ``bary_err`` > 0: the rule as one function, which closest_hit writes out in its loop."""
+    ft = tri.dtype.type
+    row = np.uint64(p)
+    t, beta, gamma, ok, hu, hv, reached = _wald_fixed(tri, row, np.uint64(np.int64(tri[row, TRI_AXIS])),
+                                                      o, d, tlo, thi, fx)
+    if reached and not ok and bary_err > 0:
+        r = tri[row]
+        eps = ft(BARY_EPS)
         cap = ft(BARY_CAP)
         eb = min(max(eps, bary_err * (abs(r[0]) + abs(r[2] * hu) + abs(r[3] * hv))), cap)
         eg = min(max(eps, bary_err * (abs(r[1]) + abs(r[4] * hu) + abs(r[5] * hv))), cap)
@@ -123,27 +141,9 @@ def leaf_test(leaf_f, leaf_i, e, o, d, tlo, thi, fx=None):
     The record is row ``e`` of ``leaf_f`` (abi.G_LEAF_F: the entry's copy of its triangle's
     record, the projection axis as integer bits in ``leaf_i``), read where the walk already is
     rather than through the list entry and the primitive's row; the operations are
-    wald_test's, so (t, beta, gamma, ok) are the same bit for bit.
+    wald_test's (one function, _wald_fixed), so (t, beta, gamma, ok) are the same bit for bit.
     """
-    ft = leaf_f.dtype.type
-    one_u = np.uint64(1)
-    k = np.uint64(leaf_i[e, LEAF_AXIS])
-    u = k + one_u if k < np.uint64(2) else np.uint64(0)
-    v = k + np.uint64(2) if k < one_u else k - one_u
-    nu = leaf_f[e, 7]
-    nv = leaf_f[e, 8]
-    den = add(add(d[k], mul(nu, d[u], fx), fx), mul(nv, d[v], fx), fx)
-    if den == 0:
-        return ft(0.0), ft(0.0), ft(0.0), False
-    t = div(sub(sub(leaf_f[e, 6], o[k], fx), add(mul(nu, o[u], fx), mul(nv, o[v], fx), fx), fx), den, fx)
-    if not (t >= tlo and t <= thi):
-        return t, ft(0.0), ft(0.0), False
-    hu = add(o[u], mul(t, d[u], fx), fx)
-    hv = add(o[v], mul(t, d[v], fx), fx)
-    beta = add(add(leaf_f[e, 0], mul(leaf_f[e, 2], hu, fx), fx), mul(leaf_f[e, 3], hv, fx), fx)
-    gamma = add(add(leaf_f[e, 1], mul(leaf_f[e, 4], hu, fx), fx), mul(leaf_f[e, 5], hv, fx), fx)
-    eps = ft(BARY_EPS)
-    ok = beta >= -eps and gamma >= -eps and add(beta, gamma, fx) <= ft(1.0) + eps
+    t, beta, gamma, ok, _, _, _ = _wald_fixed(leaf_f, e, np.uint64(leaf_i[e, LEAF_AXIS]), o, d, tlo, thi, fx)
     return t, beta, gamma, ok
 
 
