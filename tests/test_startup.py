@@ -3,7 +3,7 @@ warmup's marks.
 
 A temporary ``XDG_CACHE_HOME`` (the SDK's own choice of folder, no ``NUMBA_CACHE_DIR``)
 holds a copy of this checkout's shared cache folder without the entries of the kd-tree
-builder's ``assemble`` (its last step, a second of compile) and of ``render_tiles`` (the
+builder's ``assemble.splice`` (its last step, about a second of compile) and of ``render_tiles`` (the
 device's parallel frame loop, a small function over the cached tile kernel), so the cold
 part is a real compile of both kinds at a fraction of the cost of compiling everything
 (when the shared folder is empty, everything compiles here, only slower; the whole
@@ -25,7 +25,7 @@ from rcdevice_sim.warmup import mark
 from rcsdk.jitcache import cache_dir, source_key
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-LEFT_OUT = ("assemble.assemble-*", "pipeline.render_tiles-*")
+LEFT_OUT = ("assemble.splice-*", "pipeline.render_tiles-*")
 """The cache entries not copied (numba names an entry after its module and function), so
 that one kd-tree function and one device function compile cold."""
 pytestmark = pytest.mark.slow

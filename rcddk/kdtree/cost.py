@@ -73,9 +73,10 @@ def surface_terms(box, a):
 
 
 @njit(cache=True, inline="always")
-def half_area64(box):
-    """Half surface area XY + XZ + YZ of box in float64 (the SAH statistics)."""
-    x = np.float64(box[3]) - np.float64(box[0])
-    y = np.float64(box[4]) - np.float64(box[1])
-    z = np.float64(box[5]) - np.float64(box[2])
+def half_area64(boxes, i):
+    """Half surface area XY + XZ + YZ of box ``boxes[i]`` (min xyz, max xyz) in float64 (the
+    SAH statistics); the row is read in place (a row view per node costs its bookkeeping)."""
+    x = np.float64(boxes[i, 3]) - np.float64(boxes[i, 0])
+    y = np.float64(boxes[i, 4]) - np.float64(boxes[i, 1])
+    z = np.float64(boxes[i, 5]) - np.float64(boxes[i, 2])
     return x * y + x * z + y * z

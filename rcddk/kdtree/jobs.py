@@ -119,18 +119,18 @@ _EXECUTOR: ThreadPoolExecutor | None = None
 _EXECUTOR_THREADS = 0
 
 
-def run_jobs(args: tuple) -> list[tuple]:
+def run_jobs(args: tuple) -> tuple[list[tuple], list[tuple[int, int]]]:
     """Build the exact subtrees of exact_jobs' arguments args (without j0, j1).
 
     Contiguous job ranges of about equal triangle counts (four per thread, so a thread
     slowed down by other load does not hold up the rest) run on a thread pool of THREADS
-    threads; returns exact_jobs' results in job order.
+    threads; returns exact_jobs' results in job order and the job range (j0, j1) of each.
     """
     job_n = args[4]
     n_jobs = len(job_n)
     threads = max(1, int(THREADS))
     if threads == 1 or n_jobs < 2:
-        return [exact_jobs(*args, 0, n_jobs)]
+        return [exact_jobs(*args, 0, n_jobs)], [(0, n_jobs)]
     pieces = min(n_jobs, 4 * threads)
     cum = np.cumsum(job_n)
     cuts = [0] + [int(np.searchsorted(cum, cum[-1] * w / pieces)) for w in range(1, pieces)] + [n_jobs]
@@ -142,4 +142,4 @@ def run_jobs(args: tuple) -> list[tuple]:
         _EXECUTOR = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="kdtree")
         _EXECUTOR_THREADS = threads
     futures = [_EXECUTOR.submit(exact_jobs, *args, a, b) for a, b in ranges]
-    return [f.result() for f in futures]
+    return [f.result() for f in futures], ranges

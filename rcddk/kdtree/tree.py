@@ -11,10 +11,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from rchal.spec.numformats import f24_encode_array
-from rchal.spec.records import AXIS_LEAF, KD_NODE
+from rchal.spec.records import KD_NODE, LIST_ENTRY
 
 from . import jobs
-from .assemble import assemble
+from .assemble import S_LEAVES, S_MAX_DEPTH, STATE_SIZE, plan, splice, tree_sah
 from .bounds import bounds_kernel, check_vertices, root_box
 from .upper import build_upper
 
@@ -56,6 +56,41 @@ class KdTree:
     prim_start: int = 0
 
 
+def _splice(upper: tuple, u_lists: np.ndarray, parts: list[tuple], ranges: list[tuple[int, int]],
+            node_start: int, list_start: int) -> tuple:
+    """The upper tree and the job parts (exact_jobs' results for the job ranges ``ranges``)
+    as one tree: (number, index, axis, boxes, lists, statistics), see assemble."""
+    jn_nodes = np.concatenate([pt[2] for pt in parts])
+    jn_lists = np.concatenate([pt[3] for pt in parts])
+    newidx, j_node_off, j_list_off, m, n_list = plan(upper[0], upper[2], len(u_lists), jn_nodes,
+                                                     jn_lists)
+    number = np.empty(m, np.uint32)
+    index = np.empty(m, np.int64)
+    axis = np.empty(m, np.uint8)
+    boxes = np.empty((m, 6), np.float32)
+    lst = np.empty(n_list, np.int32)
+    state = np.zeros(STATE_SIZE, np.int64)
+    u_words = f24_encode_array(upper[1])
+    for pt, (j0, j1) in zip(parts, ranges):
+        splice(upper, u_lists, u_words, pt[0], pt[1], f24_encode_array(pt[0][1]), j0, j1, newidx,
+               j_node_off, j_list_off, node_start, list_start, number, index, axis, boxes, lst,
+               state)
+    return number, index, axis, boxes, lst, state[S_LEAVES:S_MAX_DEPTH + 1]
+
+
+def _absolute(lst: np.ndarray, prim_start: int) -> np.ndarray:
+    """The list entries (local primitive numbers, int32) as LIST_ENTRY.primitive words: plus
+    ``prim_start``, checked to fit in the field."""
+    width = LIST_ENTRY.field("primitive").width
+    if lst.size and int(lst.max()) + prim_start >> width:
+        raise ValueError(f"list entry {int(lst.max()) + prim_start} (prim_start {prim_start}): "
+                         f"does not fit in LIST_ENTRY.primitive's {width} bits")
+    out = lst.astype(np.uint32)
+    if prim_start:
+        out += np.uint32(prim_start)
+    return out
+
+
 def build_kdtree(vertices: np.ndarray, node_start: int = 0, list_start: int = 0,
                  prim_start: int = 0) -> KdTree:
     """Build the vendor's SAH kd-tree over world-space triangles (N, 3, 3) float32.
@@ -71,17 +106,13 @@ def build_kdtree(vertices: np.ndarray, node_start: int = 0, list_start: int = 0,
     bmin, bmax = root_box(smin, smax)
     root = np.concatenate([bmin, bmax]).astype(np.float32)
     upper, u_lists, job_ids, job_off, job_n, job_box, guard = build_upper(lo, hi, root)
-    parts = jobs.run_jobs((lo, hi, job_ids, job_off, job_n, job_box))
-    job_nodes = tuple(np.concatenate([pt[0][k] for pt in parts]) for k in range(4))
-    e_lists, jn_nodes, jn_lists = (np.concatenate([pt[k] for pt in parts]) for k in (1, 2, 3))
+    parts, ranges = jobs.run_jobs((lo, hi, job_ids, job_off, job_n, job_box))
     guard += sum(int(pt[4]) for pt in parts)
-    axis, split, index, count, boxes, lst, st, sah = assemble(
-        upper, u_lists, job_nodes, e_lists, jn_nodes, jn_lists, root)
-    leaf = axis == AXIS_LEAF
-    number = np.where(leaf, count.astype(np.uint32), f24_encode_array(split))
-    idx = np.where(leaf, index + int(list_start), index + int(node_start))
-    nodes = KD_NODE.pack(len(axis), number=number, index=idx, axis=axis)
-    lists = (lst.astype(np.int64) + int(prim_start)).astype(np.uint32)
+    number, index, axis, boxes, lst, st = _splice(upper, u_lists, parts, ranges, int(node_start),
+                                                  int(list_start))
+    sah = tree_sah(axis, number, boxes, root)
+    nodes = KD_NODE.pack(len(axis), number=number, index=index, axis=axis)
+    lists = _absolute(lst, int(prim_start))
     leaves, empty, max_leaf, max_depth = (int(x) for x in st)
     nonempty = leaves - empty
     stats = KdTreeStats(nodes=len(axis), leaves=leaves, empty_leaves=empty,

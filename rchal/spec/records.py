@@ -79,8 +79,11 @@ class Record:
         if n is None:
             n = max((np.size(v) for v in values.values()), default=1)
         # every field is at most 32 bits wide: built in uint32 words (a shift past bit 31
-        # drops the bits the next DWORD takes), with no 64-bit temporaries
+        # drops the bits the next DWORD takes), with no 64-bit temporaries and one scratch
+        # row for the shifted bits (a temporary per field would be a fresh array to fault
+        # in, a measurable share of packing a big tree)
         words = np.zeros((n, self.dwords), dtype=np.uint32)
+        shifted = np.empty(n, dtype=np.uint32)
         merged = dict(self.constant)
         merged.update(values)
         for name, value in merged.items():
@@ -97,11 +100,16 @@ class Record:
                     wide = v.astype(np.uint64)
                     bad = int(wide[(wide >> np.uint64(f.width)) != 0][0])
                     raise ValueError(f"{self.name}.{name} = {bad}: does not fit in {f.width} bits")
-                raw = v.astype(np.uint32)
+                raw = v.astype(np.uint32, copy=False)
             word, shift = divmod(f.bit, 32)
-            words[:, word] |= raw << np.uint32(shift)
+            if shift == 0:
+                words[:, word] |= raw
+            else:
+                np.left_shift(raw, np.uint32(shift), out=shifted)
+                words[:, word] |= shifted
             if shift + f.width > 32:
-                words[:, word + 1] |= raw >> np.uint32(32 - shift)
+                np.right_shift(raw, np.uint32(32 - shift), out=shifted)
+                words[:, word + 1] |= shifted
         return words
 
     def raw(self, words: np.ndarray, name: str) -> np.ndarray:

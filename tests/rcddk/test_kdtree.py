@@ -661,6 +661,21 @@ def test_absolute_offsets():
         np.testing.assert_array_equal(pt, pb + 7)
 
 
+def test_offsets_past_their_fields_are_errors_not_wrapped():
+    """A start that puts an index past its field (24-bit node and list indices, 32-bit
+    primitives) is refused with the value, never stored modulo the field's width."""
+    v = random_scene(300, seed=22)
+    n = len(v)
+    with pytest.raises(ValueError, match=f"list entry {n - 1 + 2 ** 32 - n + 1}"):
+        build_kdtree(v, prim_start=2 ** 32 - n + 1)
+    ok = build_kdtree(v, prim_start=2 ** 32 - n)
+    assert int(ok.lists.max()) == 2 ** 32 - 1
+    with pytest.raises(ValueError, match="index"):
+        build_kdtree(v, node_start=2 ** 24)
+    with pytest.raises(ValueError, match="index"):
+        build_kdtree(v, list_start=2 ** 24)
+
+
 def test_decoder_rejects_malformed_trees():
     t = build_kdtree(random_scene(200, seed=3))
     bad = t.nodes.copy()
