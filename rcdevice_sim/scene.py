@@ -51,12 +51,13 @@ class MalformedImage(Exception):
 
 
 @njit(cache=True)
-def scan_tree(words, node_w, list_w, prim_w, root, max_steps, visited, prim_used, out):
+def scan_tree(words, node_w, list_w, prim_w, root, max_steps, visited, prim_used, mark, out):
     """Walk a tree from ``root``; out = [max node, max list end, max prim, error, bad index, steps].
 
     ``*_w`` are the DWORD indices of the buffers in ``words``; ``visited`` (one byte per
-    possible node) and ``prim_used`` (per possible primitive) are marked. Errors are
-    reported in ``out[3]`` (a SIMX error code) and ``out[4]``.
+    possible node) and ``prim_used`` (per possible primitive) hold ``mark`` where this scan
+    has been (a byte other than ``mark`` is an earlier scan's or none). Errors are reported
+    in ``out[3]`` (a SIMX error code) and ``out[4]``.
     """
     n_words = words.shape[0]
     stack = np.empty(SCAN_STACK, dtype=np.int64)
@@ -75,11 +76,11 @@ def scan_tree(words, node_w, list_w, prim_w, root, max_steps, visited, prim_used
             out[3] = ERR_NODE
             out[4] = n
             return
-        if visited[n]:
+        if visited[n] == mark:
             out[3] = ERR_NODE
             out[4] = n
             return
-        visited[n] = 1
+        visited[n] = mark
         w = node_w + 2 * n
         w0 = np.int64(words[w])
         w1 = np.int64(words[w + 1])
@@ -107,7 +108,7 @@ def scan_tree(words, node_w, list_w, prim_w, root, max_steps, visited, prim_used
                     out[3] = ERR_PRIMITIVE
                     out[4] = p
                     return
-                prim_used[p] = 1
+                prim_used[p] = mark
                 if p > out[2]:
                     out[2] = p
         elif axis < 3:
@@ -188,6 +189,23 @@ class SceneDecoder:
         self._cache: dict[str, tuple[tuple, np.ndarray, object]] = {}  # (key, raw bytes, value)
         self._last: tuple | None = None   # (key, extents, SceneArrays)
         self.scans = 0
+        self._marks: tuple[np.ndarray, np.ndarray] | None = None  # (visited, prim_used)
+        self._mark = 0
+
+    def _scan_marks(self) -> tuple[np.ndarray, np.ndarray, int]:
+        """scan_tree's ``visited`` and ``prim_used`` arrays (one byte per node and per
+        primitive that device memory could hold) and this scan's mark.
+
+        The arrays are kept and each scan marks with the next byte value, so that a scan
+        does not first clear them: allocated fresh per scan, they were memory the heap
+        handed back zeroed byte by byte, a share of every frame of a dynamic scene
+        (docs/performance.md). After 255 scans they are allocated again, zero."""
+        nw = self.mem.words.size
+        if self._marks is None or self._mark == 255:
+            self._marks = (np.zeros(nw // 2, dtype=np.uint8), np.zeros(nw // 8, dtype=np.uint8))
+            self._mark = 0
+        self._mark += 1
+        return self._marks[0], self._marks[1], self._mark
 
     def _unchanged(self, name: str, addr: int, nbytes: int) -> bool:
         """True when [addr, addr + nbytes) still holds the bytes region ``name`` came from.
@@ -265,12 +283,10 @@ class SceneDecoder:
         self.scans += 1
         out = np.array([-1, 0, -1, 0, 0, 0], dtype=np.int64)
         words = self.mem.words
-        nw = words.size
-        visited = np.zeros(max(0, (nw - cfg["node"] // 4) // 2), dtype=np.uint8)
-        prim_used = np.zeros(max(0, (nw - cfg["primitive"] // 4) // 8), dtype=np.uint8)
+        visited, prim_used, mark = self._scan_marks()
         for root in groups[:, GB_ROOT]:
             scan_tree(words, cfg["node"] // 4, cfg["list"] // 4, cfg["primitive"] // 4,
-                      int(root), MAX_SCAN_STEPS, visited, prim_used, out)
+                      int(root), MAX_SCAN_STEPS, visited, prim_used, mark, out)
             if out[3]:
                 raise MalformedImage(int(out[3]), int(out[4]), "while walking the kd tree")
         n_nodes, n_list, n_prim = int(out[0]) + 1, int(out[1]), int(out[2]) + 1
@@ -282,7 +298,7 @@ class SceneDecoder:
                              lambda b: b.view(np.uint32).astype(np.int64))
         tris = self._cached("primitive", cfg["primitive"], 32 * n_prim, _decode_triangles)
         info = self._cached("primitive_info", cfg["primitive_info"], 64 * n_prim, _decode_info)
-        used = np.flatnonzero(prim_used[:n_prim])
+        used = np.flatnonzero(prim_used[:n_prim] == mark)
         used_mats = _validate_used(used, tris, info)
         scene = SceneArrays(groups.astype(np.float32), *nodes, lists, *tris[:4], *info[:3],
                             used_materials=used_mats, transmit=transmit)

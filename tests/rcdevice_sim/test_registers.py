@@ -151,3 +151,26 @@ def test_counters_saturate_instead_of_wrapping():
     assert _sat(U32_MAX) == U32_MAX
     assert _sat(-5) == 0
     assert _sat(12) == 12
+
+
+def test_tree_walk_marks_hold_over_more_rescans_than_a_mark_has_values():
+    """The decoder's tree walk marks the nodes and primitives of each scan with its own byte
+    (rcdevice_sim/scene.py): a loop in the tree is ERR_NODE on every frame and the good tree
+    renders on the others, over 600 rescans (the marks wrap after 255)."""
+    from rchal.spec.registers import ERR_NODE
+    dev, hal = device_hal(memory_mib=1)
+    minimal_frame(hal, start=False)
+    words = hal.read_words(CONTROL.offset(), CONTROL.dwords)
+    words[CONTROL.field("start").word] |= 1 << CONTROL.field("start").lsb
+    scans = dev.decoder.scans
+    for k in range(600):
+        looped = k % 3 == 1
+        # node 0: an inner node whose children (0 and 1) lead back to it, or an empty leaf
+        # whose list starts at entry 0 or 1 (two good trees, so each good frame rescans too)
+        node = [0, 0] if looped else [(k % 3 // 2) << 24, 3 << 16]
+        hal.write_mem(0x0, np.array(node, dtype=np.uint32))
+        hal.write32(SIMX.addr("error_code"), 0xFF)
+        hal.write_block(CONTROL, words)
+        assert hal.read_field(CONTROL, "end") == 1
+        assert hal.read_field(SIMX, "error_code") == (ERR_NODE if looped else 0), k
+    assert dev.decoder.scans - scans == 600
