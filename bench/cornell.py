@@ -18,6 +18,9 @@ Peers on the same cores, same scene, same camera, lights at the same positions:
   tracing the device's own primary rays (from its registers, as bench/trace.py) and from
   every primary hit one occlusion ray to each light; the time is the tracing only.
 A peer that is not installed is reported as missing and left out of the ratios.
+For the Cornell box a second rcsdk row is the same frame with rcDisable(RC_USE_SHADOW): the
+device's frame without the shadow rays (4 of every 5 rays), the part of the frame that the
+shadow rays do not explain.
 
     NUMBA_CACHE_DIR=.numba_cache .venv/bin/python -m bench.cornell [--frames 10]
 
@@ -149,8 +152,26 @@ def embree_time(tris: np.ndarray, o: np.ndarray, d: np.ndarray, lights: list[tup
     return best, rays
 
 
+def cornell_no_shadows(frames: int) -> float:
+    """Best full-stack frame of the Cornell box with rcDisable(RC_USE_SHADOW): the same
+    frame without its shadow rays (the device then casts only the primary rays), what
+    the frame costs before the 4 of every 5 rays that the peers also cast."""
+    from examples.guide_9_4_cornell_box import Tutorial
+    from rcapi import RC_USE_SHADOW, rcDisable
+
+    class NoShadows(Tutorial):
+        def on_initialize(self) -> bool:
+            ok = super().on_initialize()
+            rcDisable(RC_USE_SHADOW)
+            return ok
+
+    run = NoShadows().run(frames=frames + 1, out_dir=None, keep_images=False)
+    return min(f.total for f in run.frames[1:])
+
+
 def cornell_rcsdk(frames: int) -> dict:
-    """The guide's Cornell box through the full stack: best frame, and what the peers need."""
+    """The guide's Cornell box through the full stack: best frame, and what the peers need
+    (and the best frame without shadow rays, ``cornell_no_shadows``)."""
     from examples.guide_9_4_cornell_box import (CORNELL_GREEN, CORNELL_RED, CORNELL_WHITE,
                                                 CORNELL_WHITE1, CORNELL_WHITE2, Light_Position1,
                                                 Light_Position2, Light_Position3, Light_Position4,
@@ -179,7 +200,7 @@ def cornell_rcsdk(frames: int) -> dict:
     cam = dict(eye=[27.8, 27.3, -80.0], target=[27.8, 27.3, 0.0], up=[0, 1, 0],
                fov=math.degrees(2 * math.atan(1 / 1.7)), fov_axis="x")
     return dict(best=best, meshes=meshes, lights=lights, camera=cam, intensity=0.3 * 55.0 ** 2,
-                **seen)
+                no_shadows=cornell_no_shadows(frames), **seen)
 
 
 def sphere_rcsdk(frames: int) -> dict:
@@ -224,7 +245,8 @@ def main(argv=None) -> None:
     for title, fn in scenes:
         r = fn(args.frames)
         dev_rays = sum(r["report"][f"ray_count_{k}"] for k in range(6))
-        row = {"scene": title, "tris": len(r["tris"]), "rc": r["best"], "rc_rays": dev_rays}
+        row = {"scene": title, "tris": len(r["tris"]), "rc": r["best"], "rc_rays": dev_rays,
+               "rc_no_shadows": r.get("no_shadows")}
         if isinstance(mi, str):
             row["mi"] = None
         else:
@@ -255,6 +277,8 @@ def main(argv=None) -> None:
         entries = [("rcsdk (device f24, inproc)", row["rc"]),
                    ("Mitsuba 3 llvm_ad_rgb direct", row["mi"]),
                    ("Embree 1 thread (rays only)", row["em"])]
+        if row["rc_no_shadows"] is not None:
+            entries.insert(1, ("rcsdk, no shadow rays", row["rc_no_shadows"]))
         for k, (name, t) in enumerate(entries):
             label = row["scene"] if k == 0 else ""
             if t is None:
