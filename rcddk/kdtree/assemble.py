@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from rchal.spec.numformats import f24_encode_array
 from rchal.spec.records import AXIS_LEAF
 
 from .cost import C_NODE, C_PRIM, half_area64
@@ -137,3 +138,28 @@ def tree_sah(axis, number, box, root):
     if sa_root > 0:
         sah = sah / sa_root
     return sah
+
+
+def assemble(upper: tuple, u_lists: np.ndarray, parts: list[tuple], ranges: list[tuple[int, int]],
+              node_start: int, list_start: int) -> tuple:
+    """The upper tree (build_upper's nodes and list) and the job parts (exact_jobs' results
+    for the job ranges ``ranges``, in job order) as one tree: per node its KD_NODE number,
+    absolute index and axis and its box, then the list and the statistics (leaves, empty
+    leaves, max leaf, max depth). ``node_start``, ``list_start``: the absolute index of the
+    tree's first node and list entry."""
+    jn_nodes = np.concatenate([pt[2] for pt in parts])
+    jn_lists = np.concatenate([pt[3] for pt in parts])
+    newidx, j_node_off, j_list_off, m, n_list = plan(upper[0], upper[2], len(u_lists), jn_nodes,
+                                                     jn_lists)
+    number = np.empty(m, np.uint32)
+    index = np.empty(m, np.int64)
+    axis = np.empty(m, np.uint8)
+    boxes = np.empty((m, 6), np.float32)
+    lst = np.empty(n_list, np.int32)
+    state = np.zeros(STATE_SIZE, np.int64)
+    u_words = f24_encode_array(upper[1])
+    for pt, (j0, j1) in zip(parts, ranges):
+        splice(upper, u_lists, u_words, pt[0], pt[1], f24_encode_array(pt[0][1]), j0, j1, newidx,
+               j_node_off, j_list_off, node_start, list_start, number, index, axis, boxes, lst,
+               state)
+    return number, index, axis, boxes, lst, state[S_LEAVES:S_MAX_DEPTH + 1]

@@ -10,11 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rchal.spec.numformats import f24_encode_array
 from rchal.spec.records import KD_NODE, LIST_ENTRY
 
 from . import jobs
-from .assemble import S_LEAVES, S_MAX_DEPTH, STATE_SIZE, plan, splice, tree_sah
+from .assemble import assemble, tree_sah
 from .bounds import bounds_kernel, check_vertices, root_box
 from .upper import build_upper
 
@@ -56,28 +55,6 @@ class KdTree:
     prim_start: int = 0
 
 
-def _splice(upper: tuple, u_lists: np.ndarray, parts: list[tuple], ranges: list[tuple[int, int]],
-            node_start: int, list_start: int) -> tuple:
-    """The upper tree and the job parts (exact_jobs' results for the job ranges ``ranges``)
-    as one tree: (number, index, axis, boxes, lists, statistics), see assemble."""
-    jn_nodes = np.concatenate([pt[2] for pt in parts])
-    jn_lists = np.concatenate([pt[3] for pt in parts])
-    newidx, j_node_off, j_list_off, m, n_list = plan(upper[0], upper[2], len(u_lists), jn_nodes,
-                                                     jn_lists)
-    number = np.empty(m, np.uint32)
-    index = np.empty(m, np.int64)
-    axis = np.empty(m, np.uint8)
-    boxes = np.empty((m, 6), np.float32)
-    lst = np.empty(n_list, np.int32)
-    state = np.zeros(STATE_SIZE, np.int64)
-    u_words = f24_encode_array(upper[1])
-    for pt, (j0, j1) in zip(parts, ranges):
-        splice(upper, u_lists, u_words, pt[0], pt[1], f24_encode_array(pt[0][1]), j0, j1, newidx,
-               j_node_off, j_list_off, node_start, list_start, number, index, axis, boxes, lst,
-               state)
-    return number, index, axis, boxes, lst, state[S_LEAVES:S_MAX_DEPTH + 1]
-
-
 def _absolute(lst: np.ndarray, prim_start: int) -> np.ndarray:
     """The list entries (local primitive numbers, int32) as LIST_ENTRY.primitive words: plus
     ``prim_start``, checked to fit in the field."""
@@ -108,8 +85,8 @@ def build_kdtree(vertices: np.ndarray, node_start: int = 0, list_start: int = 0,
     upper, u_lists, job_ids, job_off, job_n, job_box, guard = build_upper(lo, hi, root)
     parts, ranges = jobs.run_jobs((lo, hi, job_ids, job_off, job_n, job_box))
     guard += sum(int(pt[4]) for pt in parts)
-    number, index, axis, boxes, lst, st = _splice(upper, u_lists, parts, ranges, int(node_start),
-                                                  int(list_start))
+    number, index, axis, boxes, lst, st = assemble(upper, u_lists, parts, ranges, int(node_start),
+                                                   int(list_start))
     sah = tree_sah(axis, number, boxes, root)
     nodes = KD_NODE.pack(len(axis), number=number, index=index, axis=axis)
     lists = _absolute(lst, int(prim_start))
