@@ -1,14 +1,15 @@
 """The exact-sweep subtrees (docs/kdtree.md, step 2.7) and the thread pool that builds them.
 
 The jobs of the upper builder are independent of each other; contiguous ranges of them run
-on a thread pool while the numba worker releases the GIL. No numba ``prange``: its OpenMP
-workers spin after a parallel region and compete with the job threads on a small shared
-machine. The output is identical for any thread count.
+on a thread pool while the numba worker releases the GIL, and so do the binned subtrees
+below the root's first levels (build_parts). No numba ``prange``: its OpenMP workers spin
+after a parallel region and compete with the job threads on a small shared machine. The
+output is identical for any thread count.
 """
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, as_completed
 
 import numpy as np
 from numba import njit
@@ -21,6 +22,7 @@ from .stack import (
     INDEX, grow, has_room, make_room, new_nodes, new_stack, no_progress, open_node, push_children,
     trim_nodes,
 )
+from .upper import SUB, build_upper, splice_subtrees
 
 THREADS = max(1, min(4, os.cpu_count() or 1))
 """Threads for the exact subtrees (numba nogil); the result does not depend on it."""
@@ -119,27 +121,71 @@ _EXECUTOR: ThreadPoolExecutor | None = None
 _EXECUTOR_THREADS = 0
 
 
-def run_jobs(args: tuple) -> tuple[list[tuple], list[tuple[int, int]]]:
-    """Build the exact subtrees of exact_jobs' arguments args (without j0, j1).
-
-    Contiguous job ranges of about equal triangle counts (four per thread, so a thread
-    slowed down by other load does not hold up the rest) run on a thread pool of THREADS
-    threads; returns exact_jobs' results in job order and the job range (j0, j1) of each.
-    """
-    job_n = args[4]
-    n_jobs = len(job_n)
-    threads = max(1, int(THREADS))
-    if threads == 1 or n_jobs < 2:
-        return [exact_jobs(*args, 0, n_jobs)], [(0, n_jobs)]
-    pieces = min(n_jobs, 4 * threads)
-    cum = np.cumsum(job_n)
-    cuts = [0] + [int(np.searchsorted(cum, cum[-1] * w / pieces)) for w in range(1, pieces)] + [n_jobs]
-    ranges = [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+def _executor(threads: int) -> ThreadPoolExecutor:
+    """The module's thread pool of ``threads`` threads (made again when THREADS changes)."""
     global _EXECUTOR, _EXECUTOR_THREADS
     if _EXECUTOR is None or _EXECUTOR_THREADS != threads:
         if _EXECUTOR is not None:
             _EXECUTOR.shutdown(wait=False)
         _EXECUTOR = ThreadPoolExecutor(max_workers=threads, thread_name_prefix="kdtree")
         _EXECUTOR_THREADS = threads
-    futures = [_EXECUTOR.submit(exact_jobs, *args, a, b) for a, b in ranges]
-    return [f.result() for f in futures], ranges
+    return _EXECUTOR
+
+
+def _submit(ex: ThreadPoolExecutor, lo: np.ndarray, hi: np.ndarray, job_arrays: tuple, j0: int, j1: int,
+            pieces: int, entry: int) -> list[tuple]:
+    """exact_jobs of jobs j0..j1-1 of ``job_arrays`` (job ids, offsets, counts, boxes) in up to
+    ``pieces`` contiguous ranges of about equal triangle counts, submitted to ex; per range
+    (entry, its jobs counted from j0, future), so that the caller can number the jobs from
+    the first job of the upper tree's job entry ``entry`` once it knows it."""
+    if j1 <= j0:
+        return []
+    pieces = max(1, min(j1 - j0, pieces))
+    cum = np.cumsum(job_arrays[2][j0:j1])
+    cuts = [0] + [int(np.searchsorted(cum, cum[-1] * w / pieces)) for w in range(1, pieces)] + [j1 - j0]
+    return [(entry, a, b, ex.submit(exact_jobs, lo, hi, *job_arrays, j0 + a, j0 + b))
+            for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+
+
+def build_parts(lo: np.ndarray, hi: np.ndarray,
+                root: np.ndarray) -> tuple[tuple, np.ndarray, list[tuple], list[tuple[int, int]], int]:
+    """The binned upper tree and the exact subtrees of the (3, N) bounds lo, hi and root box.
+
+    Returns the upper nodes and list, exact_jobs' results in job order, the job range
+    (j0, j1) of each (contiguous, in the upper tree's pre-order, as assemble.splice takes
+    them) and the guard leaves. With THREADS > 1 the upper tree stops at the smallest
+    depth d with 2^d >= THREADS (1 for two threads, 2 for three or four), its binned subtrees there are built on
+    the thread pool and each one's jobs are submitted as it is done, in ranges of about
+    equal triangle counts (about four per thread over the whole tree, so a thread slowed
+    down by other load does not hold up the rest): the serial part is the root's few
+    levels. The result does not depend on the thread count.
+    """
+    threads = max(1, int(THREADS))
+    n_tri = lo.shape[1]
+    sub_depth = (threads - 1).bit_length() if threads > 1 else -1
+    top, t_lists, job_ids, job_off, job_n, job_box, guard = build_upper(
+        lo, hi, np.arange(n_tri, dtype=np.int32), root, 0, sub_depth)
+    job_arrays = (job_ids, job_off, job_n, job_box)
+    if threads == 1:
+        return top, t_lists, [exact_jobs(lo, hi, *job_arrays, 0, len(job_n))], [(0, len(job_n))], guard
+    ex = _executor(threads)
+    entries = [int(e) for e in top[2][top[0] == SUB, INDEX]]
+    sub_f = {ex.submit(build_upper, lo, hi, job_ids[job_off[e]:job_off[e] + job_n[e]], job_box[e],
+                       sub_depth, -1): e for e in entries}
+    per_tri = 4 * threads / max(1, n_tri)
+    pending = []
+    bounds = [-1, *entries, len(job_n)]
+    for s, t in zip(bounds[:-1], bounds[1:]):      # the top tree's own jobs, between its SUBs
+        pending += _submit(ex, lo, hi, job_arrays, s + 1, t, int(np.ceil(per_tri * job_n[s + 1:t].sum())), s + 1)
+    subs = {}
+    for f in as_completed(sub_f):
+        e = sub_f[f]
+        s_nodes, s_lists, s_ids, s_off, s_n, s_box, s_guard = f.result()
+        guard += s_guard
+        subs[e] = (s_nodes, s_lists, len(s_n))
+        pending += _submit(ex, lo, hi, (s_ids, s_off, s_n, s_box), 0, len(s_n), int(np.ceil(per_tri * job_n[e])), e)
+    upper, u_lists, first = splice_subtrees(top, t_lists, len(job_n), [subs[e] for e in entries])
+    ranges = sorted(((int(first[e]) + a, int(first[e]) + b, f) for e, a, b, f in pending), key=lambda r: r[0])
+    if not ranges:
+        return upper, u_lists, [exact_jobs(lo, hi, *job_arrays, 0, 0)], [(0, 0)], guard
+    return upper, u_lists, [f.result() for _, _, f in ranges], [(a, b) for a, b, _ in ranges], guard

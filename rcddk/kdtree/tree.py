@@ -1,8 +1,8 @@
 """build_kdtree and what it returns: the tree in the device formats and its statistics.
 
-The build runs bounds (bounds), the binned upper tree (upper), the exact subtrees on the
-thread pool (jobs) and the splice (assemble), then packs the nodes into KD_NODE records
-with the caller's absolute offsets. docs/kdtree.md is the specification.
+The build runs bounds (bounds), the binned upper tree (upper) and the exact subtrees, both
+on the thread pool (jobs), and the splice (assemble), then packs the nodes into KD_NODE
+records with the caller's absolute offsets. docs/kdtree.md is the specification.
 """
 from __future__ import annotations
 
@@ -15,7 +15,6 @@ from rchal.spec.records import KD_NODE, LIST_ENTRY
 from . import jobs
 from .assemble import assemble, tree_sah
 from .bounds import bounds_kernel, check_vertices, root_box
-from .upper import build_upper
 
 
 @dataclass(frozen=True)
@@ -82,8 +81,7 @@ def build_kdtree(vertices: np.ndarray, node_start: int = 0, list_start: int = 0,
     lo, hi, smin, smax = bounds_kernel(check_vertices(vertices))
     bmin, bmax = root_box(smin, smax)
     root = np.concatenate([bmin, bmax]).astype(np.float32)
-    upper, u_lists, job_ids, job_off, job_n, job_box, guard = build_upper(lo, hi, root)
-    parts, ranges = jobs.run_jobs((lo, hi, job_ids, job_off, job_n, job_box))
+    upper, u_lists, parts, ranges, guard = jobs.build_parts(lo, hi, root)
     guard += sum(int(pt[4]) for pt in parts)
     number, index, axis, boxes, lst, st = assemble(upper, u_lists, parts, ranges, int(node_start),
                                                    int(list_start))

@@ -20,6 +20,7 @@ from rcddk.kdtree import (
     choose_split_exact, decode_kdtree, kdtree_sah, root_box, triangle_bounds, walk_kdtree,
 )
 from rcddk.kdtree import bounds, cost, jobs
+from rcddk.kdtree.upper import JOB, SUB, build_upper
 
 F32 = np.float32
 HYP = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -705,15 +706,25 @@ def test_build_is_deterministic():
     np.testing.assert_array_equal(a.lists, b.lists)
 
 
-def test_result_does_not_depend_on_the_thread_count(monkeypatch):
+@pytest.mark.parametrize("threads", [2, 3, 4, 7])
+def test_result_does_not_depend_on_the_thread_count(monkeypatch, threads):
+    # With more threads than one the upper tree stops at depth 1, 2 or 3 and its binned
+    # subtrees there are built apart and spliced in (jobs.build_parts): the scene has such
+    # subtrees at every one of those depths, and at depth 3 an exact job between them.
     v = clustered_scene(6000, seed=51)
+    lo, hi, smin, smax = bounds.bounds_kernel(bounds.check_vertices(v))
+    root = np.concatenate(bounds.root_box(smin, smax)).astype(F32)
+    depth = (threads - 1).bit_length()
+    top_axis = build_upper(lo, hi, np.arange(len(v), dtype=np.int32), root, 0, depth)[0][0]
+    assert (top_axis == SUB).sum() >= 2 and (depth < 3 or JOB in top_axis)
     monkeypatch.setattr(jobs, "THREADS", 1)
     one = build_kdtree(v)
-    monkeypatch.setattr(jobs, "THREADS", 3)
-    three = build_kdtree(v)
-    np.testing.assert_array_equal(one.nodes, three.nodes)
-    np.testing.assert_array_equal(one.lists, three.lists)
-    assert one.stats == three.stats
+    monkeypatch.setattr(jobs, "THREADS", threads)
+    many = build_kdtree(v)
+    np.testing.assert_array_equal(one.nodes, many.nodes)
+    np.testing.assert_array_equal(one.lists, many.lists)
+    np.testing.assert_array_equal(one.node_boxes, many.node_boxes)
+    assert one.stats == many.stats
 
 
 def test_binned_counts_of_a_large_node_match_the_literal_rules():

@@ -72,7 +72,8 @@ def test_job_roots_split_as_the_one_node_chooser(kind):
 
     lo, hi, smin, smax = bounds_kernel(check_vertices(_scene(kind)))
     root = np.concatenate(root_box(smin, smax)).astype(F32)
-    _, _, job_ids, job_off, job_n, job_box, _ = build_upper(lo, hi, root)
+    _, _, job_ids, job_off, job_n, job_box, _ = build_upper(lo, hi, np.arange(lo.shape[1], dtype=np.int32),
+                                                            root, 0, -1)
     assert len(job_n) > 10
     (axis, split, _, _), _, jn_nodes, _, _ = jobs.exact_jobs(lo, hi, job_ids, job_off, job_n, job_box,
                                                              0, len(job_n))
