@@ -9,7 +9,7 @@ output is identical for any thread count.
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numba import njit
@@ -147,6 +147,17 @@ def _submit(ex: ThreadPoolExecutor, lo: np.ndarray, hi: np.ndarray, job_arrays: 
             for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
 
 
+def _subtree(ex: ThreadPoolExecutor, lo: np.ndarray, hi: np.ndarray, ids: np.ndarray, box: np.ndarray,
+             depth: int, pieces: int, entry: int) -> tuple[tuple, int, list[tuple]]:
+    """The binned subtree of a SUB placeholder (job entry ``entry``: triangles ids, its box
+    and depth), run on the pool: (its nodes, list and number of jobs; its guard leaves; its
+    jobs submitted to ex in up to ``pieces`` ranges, see _submit). The worker submits them
+    itself, so that the threads need not wait for the caller to wake up and do it."""
+    s_nodes, s_lists, s_ids, s_off, s_n, s_box, guard = build_upper(lo, hi, ids, box, depth, -1)
+    return (s_nodes, s_lists, len(s_n)), guard, _submit(ex, lo, hi, (s_ids, s_off, s_n, s_box), 0, len(s_n),
+                                                        pieces, entry)
+
+
 def build_parts(lo: np.ndarray, hi: np.ndarray,
                 root: np.ndarray) -> tuple[tuple, np.ndarray, list[tuple], list[tuple[int, int]], int]:
     """The binned upper tree and the exact subtrees of the (3, N) bounds lo, hi and root box.
@@ -154,11 +165,12 @@ def build_parts(lo: np.ndarray, hi: np.ndarray,
     Returns the upper nodes and list, exact_jobs' results in job order, the job range
     (j0, j1) of each (contiguous, in the upper tree's pre-order, as assemble.splice takes
     them) and the guard leaves. With THREADS > 1 the upper tree stops at the smallest
-    depth d with 2^d >= THREADS (1 for two threads, 2 for three or four), its binned subtrees there are built on
-    the thread pool and each one's jobs are submitted as it is done, in ranges of about
-    equal triangle counts (about four per thread over the whole tree, so a thread slowed
-    down by other load does not hold up the rest): the serial part is the root's few
-    levels. The result does not depend on the thread count.
+    depth d with 2^d >= THREADS (1 for two threads, 2 for three or four), its binned
+    subtrees there are built on the thread pool and each one's jobs are submitted as it is
+    done (by its worker), in ranges of about equal triangle counts (about four per thread
+    over the whole tree, so a thread slowed down by other load does not hold up the rest):
+    the serial part is the root's few levels. The result does not depend on the thread
+    count.
     """
     threads = max(1, int(THREADS))
     n_tri = lo.shape[1]
@@ -170,21 +182,20 @@ def build_parts(lo: np.ndarray, hi: np.ndarray,
         return top, t_lists, [exact_jobs(lo, hi, *job_arrays, 0, len(job_n))], [(0, len(job_n))], guard
     ex = _executor(threads)
     entries = [int(e) for e in top[2][top[0] == SUB, INDEX]]
-    sub_f = {ex.submit(build_upper, lo, hi, job_ids[job_off[e]:job_off[e] + job_n[e]], job_box[e],
-                       sub_depth, -1): e for e in entries}
     per_tri = 4 * threads / max(1, n_tri)
+    subs = [ex.submit(_subtree, ex, lo, hi, job_ids[job_off[e]:job_off[e] + job_n[e]], job_box[e], sub_depth,
+                      int(np.ceil(per_tri * job_n[e])), e) for e in entries]
     pending = []
     bounds = [-1, *entries, len(job_n)]
     for s, t in zip(bounds[:-1], bounds[1:]):      # the top tree's own jobs, between its SUBs
         pending += _submit(ex, lo, hi, job_arrays, s + 1, t, int(np.ceil(per_tri * job_n[s + 1:t].sum())), s + 1)
-    subs = {}
-    for f in as_completed(sub_f):
-        e = sub_f[f]
-        s_nodes, s_lists, s_ids, s_off, s_n, s_box, s_guard = f.result()
+    done = []
+    for f in subs:
+        sub, s_guard, s_pending = f.result()
+        done.append(sub)
         guard += s_guard
-        subs[e] = (s_nodes, s_lists, len(s_n))
-        pending += _submit(ex, lo, hi, (s_ids, s_off, s_n, s_box), 0, len(s_n), int(np.ceil(per_tri * job_n[e])), e)
-    upper, u_lists, first = splice_subtrees(top, t_lists, len(job_n), [subs[e] for e in entries])
+        pending += s_pending
+    upper, u_lists, first = splice_subtrees(top, t_lists, len(job_n), done)
     ranges = sorted(((int(first[e]) + a, int(first[e]) + b, f) for e, a, b, f in pending), key=lambda r: r[0])
     if not ranges:
         return upper, u_lists, [exact_jobs(lo, hi, *job_arrays, 0, 0)], [(0, 0)], guard
