@@ -710,7 +710,7 @@ def test_build_is_deterministic():
 def test_result_does_not_depend_on_the_thread_count(monkeypatch, threads):
     # With more threads than one the upper tree stops at depth 1, 2 or 3 and its binned
     # subtrees there are built apart and spliced in (jobs.build_parts): the scene has such
-    # subtrees at every one of those depths, and at depth 3 an exact job between them.
+    # subtrees at every one of those depths, and at depth 3 an exact job of its own too.
     v = clustered_scene(6000, seed=51)
     lo, hi, smin, smax = bounds.bounds_kernel(bounds.check_vertices(v))
     root = np.concatenate(bounds.root_box(smin, smax)).astype(F32)
